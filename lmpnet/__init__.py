@@ -1,0 +1,37 @@
+"""lmpnet: disordered elastic networks relaxed and sheared with LAMMPS.
+
+The public names are re-exported here; each is defined in the module of its concept.
+"""
+
+from lmpnet.engines.lammps.library import preload_mpi as _preload_mpi
+from lmpnet.errors import (
+    ConvergenceError,
+    LammpsError,
+    LammpsNotAvailable,
+    NetworkError,
+    ParameterError,
+)
+from lmpnet.generate import make_network
+from lmpnet.network import Network
+from lmpnet.relaxation import Relaxed, relax
+from lmpnet.springs import Springs
+
+__version__ = "0.1.0"
+
+# The LAMMPS wheel's libmpi.so.12 sits off the loader path: load it now, so that LAMMPS loads
+# after `import lmpnet` with no LD_LIBRARY_PATH (see lmpnet.engines.lammps.library).
+_preload_mpi()
+
+__all__ = [
+    "ConvergenceError",
+    "LammpsError",
+    "LammpsNotAvailable",
+    "Network",
+    "NetworkError",
+    "ParameterError",
+    "Relaxed",
+    "Springs",
+    "__version__",
+    "make_network",
+    "relax",
+]

@@ -1,0 +1,62 @@
+"""Analysis of relaxed networks: measures and their distributions, pores, fits of four laws.
+
+- :mod:`lmpnet.analysis.measures`: bond lengths, stretches, degrees, pore areas (normalized),
+  pooled over an ensemble;
+- :mod:`lmpnet.analysis.pores`: the bounded faces of a drawn network, crossings split (shapely);
+- :mod:`lmpnet.analysis.fits`: QQ data, goodness of fit and ranking against the normal,
+  lognormal, exponential and uniform laws.
+"""
+
+from lmpnet.analysis.fits import (
+    CRITERION,
+    LAWS,
+    MIN_SAMPLE,
+    PLOTTING_POSITIONS,
+    QQ,
+    Fit,
+    Ranking,
+    check_sample,
+    fitted_params,
+    goodness_of_fit,
+    qq,
+    rank,
+)
+from lmpnet.analysis.measures import (
+    MEASURES,
+    bond_lengths,
+    configuration,
+    degree_histogram,
+    degrees,
+    lattice_cell_area,
+    pooled,
+    pore_areas,
+    stretches,
+)
+from lmpnet.analysis.pores import Faces, count_crossings, faces
+
+__all__ = [
+    "CRITERION",
+    "LAWS",
+    "MEASURES",
+    "MIN_SAMPLE",
+    "PLOTTING_POSITIONS",
+    "QQ",
+    "Faces",
+    "Fit",
+    "Ranking",
+    "bond_lengths",
+    "check_sample",
+    "configuration",
+    "count_crossings",
+    "degree_histogram",
+    "degrees",
+    "faces",
+    "fitted_params",
+    "goodness_of_fit",
+    "lattice_cell_area",
+    "pooled",
+    "pore_areas",
+    "qq",
+    "rank",
+    "stretches",
+]

@@ -1,0 +1,215 @@
+"""LAMMPS data files of spring networks, and the bond types they use.
+
+Layout (``atom_style bond``, 2D, full ``%.17g`` precision)::
+
+    Atoms # bond        atom-ID molecule-ID atom-type x y z     (node i -> atom i+1)
+    Bonds               bond-ID bond-type atom1 atom2           (edge b -> bond b+1)
+    Bond Coeffs # STYLE type coefficients...                    (harmonic and class2 only)
+
+Atom type 1 is an interior node, type 2 a held (boundary) node. Bond types are the distinct
+coefficient rows of :meth:`lmpnet.springs.Springs.lammps_coefficients`, numbered in
+lexicographic order of the rows (deterministic), or, with ``stiffness_bins``, log-spaced bins
+of the stiffness (see :func:`bond_types`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from lmpnet.errors import ParameterError
+from lmpnet.network import Network
+from lmpnet.springs import Springs
+
+__all__ = ["BondTypes", "bond_types", "read_data", "write_data"]
+
+INTERIOR_TYPE, HELD_TYPE = 1, 2
+
+
+@dataclass(frozen=True, eq=False)
+class BondTypes:
+    """Bond types of a network under one LAMMPS bond style.
+
+    Attributes:
+        style: ``"harmonic"``, ``"class2"`` or ``"table"``.
+        of_edge: ``(E,)`` int, the 1-based bond type of each edge.
+        c2, c4, lt: ``(T,)`` the spring coefficients of each type (springs.py convention).
+        max_relative_error: largest relative change of ``c2`` or ``c4`` that binning made (0 when
+            every edge has its exact coefficients).
+    """
+
+    style: str
+    of_edge: np.ndarray
+    c2: np.ndarray
+    c4: np.ndarray
+    lt: np.ndarray
+    max_relative_error: float = 0.0
+
+    @property
+    def n_types(self) -> int:
+        return len(self.c2)
+
+    def springs(self, network: Network) -> Springs:
+        """The springs LAMMPS actually simulates: each edge with its type's coefficients."""
+        t = self.of_edge - 1
+        law = "quartic" if np.any(self.c4) else "harmonic"
+        return Springs(law, network.edges, network.n_nodes, self.c2[t], self.c4[t], self.lt[t])
+
+    def coefficients(self) -> np.ndarray:
+        """``(T, n)`` the ``bond_coeff`` values of each type (harmonic and class2)."""
+        typed = Springs(
+            law="quartic" if np.any(self.c4) else "harmonic",
+            edges=np.zeros((self.n_types, 2), dtype=int),
+            n_nodes=0,
+            c2=self.c2,
+            c4=self.c4,
+            lt=self.lt,
+        )
+        return typed.lammps_coefficients(self.style)
+
+
+def bond_types(springs: Springs, style: str, stiffness_bins: int | None = None) -> BondTypes:
+    """Group the edges into LAMMPS bond types.
+
+    Without binning every distinct ``(c2, c4, lt)`` is a type: exact. With ``stiffness_bins=M``,
+    ``log c2`` and ``log c4`` are each cut into ``M`` equal bins over their range (edges with
+    different rest lengths never share a type) and every occupied bin becomes one type with the
+    geometric-mean coefficients of its members. The relative coefficient error is then at most
+    ``(c_max / c_min)**(1/M) - 1`` (reported as ``max_relative_error``, measured).
+    """
+    if style not in ("harmonic", "class2", "table"):
+        raise ParameterError(f"bond_style = {style!r}; expected 'harmonic', 'class2' or 'table'")
+    values = np.column_stack([springs.c2, springs.c4, springs.lt])
+    if stiffness_bins is None:
+        rows, of_edge = np.unique(values, axis=0, return_inverse=True)
+        return BondTypes(style, of_edge.ravel() + 1, rows[:, 0], rows[:, 1], rows[:, 2])
+    if isinstance(stiffness_bins, bool) or not isinstance(stiffness_bins, (int, np.integer)):
+        raise ParameterError(f"stiffness_bins = {stiffness_bins!r}; expected an integer >= 1")
+    if stiffness_bins < 1:
+        raise ParameterError(f"stiffness_bins = {stiffness_bins!r}; expected an integer >= 1")
+    keys = [np.unique(springs.lt, return_inverse=True)[1].ravel()]
+    for c in (springs.c2, springs.c4):
+        if np.any(c > 0):
+            logc = np.log(c)
+            lo, hi = logc.min(), logc.max()
+            width = (hi - lo) / stiffness_bins if hi > lo else 1.0
+            keys.append(np.minimum(((logc - lo) / width).astype(np.int64), stiffness_bins - 1))
+    _, of_edge = np.unique(np.column_stack(keys), axis=0, return_inverse=True)
+    of_edge = of_edge.ravel()
+    n_types = of_edge.max() + 1
+    count = np.bincount(of_edge, minlength=n_types)
+
+    def geometric_mean(c):
+        if not np.any(c > 0):
+            return np.zeros(n_types)
+        return np.exp(np.bincount(of_edge, weights=np.log(c), minlength=n_types) / count)
+
+    c2, c4 = geometric_mean(springs.c2), geometric_mean(springs.c4)
+    lt = np.zeros(n_types)
+    lt[of_edge] = springs.lt
+    errors = [np.abs(c[of_edge] / orig - 1) for c, orig in ((c2, springs.c2), (c4, springs.c4))
+              if np.any(orig > 0)]  # fmt: skip
+    # Renumber types in lexicographic order of their coefficients, as without binning.
+    order = np.lexsort((lt, c4, c2))
+    rank = np.empty(n_types, dtype=np.int64)
+    rank[order] = np.arange(n_types)
+    return BondTypes(
+        style, rank[of_edge] + 1, c2[order], c4[order], lt[order],
+        max_relative_error=float(max(e.max() for e in errors)),
+    )  # fmt: skip
+
+
+def _rows(array: np.ndarray, line: str) -> str:
+    """Format the rows of a 2D array with the ``%`` format ``line``, in one call (no loop)."""
+    return ((line + "\n") * len(array)) % tuple(array.ravel().tolist())
+
+
+def write_data(
+    path: str | Path,
+    network: Network,
+    positions: np.ndarray,
+    types: BondTypes,
+    title: str = "lmpnet network",
+) -> Path:
+    """Write the LAMMPS data file of ``network`` at ``positions`` with bond ``types``.
+
+    The box is the bounding box of ``positions`` padded by one length unit; the input deck uses
+    shrink-wrapped ``s s p`` boundaries, so LAMMPS resets it and no atom can leave it.
+    ``Bond Coeffs`` are written for the harmonic and class2 styles (``bond_style`` must then come
+    before ``read_data`` in the deck); table coefficients go in the deck.
+    """
+    path = Path(path)
+    x = network.check_positions(positions)
+    n, e = network.n_nodes, network.n_edges
+    lo, hi = x.min(axis=0) - 1.0, x.max(axis=0) + 1.0
+    atom_type = np.where(network.boundary, HELD_TYPE, INTERIOR_TYPE)
+    ids = np.arange(1, n + 1)
+    atoms = np.column_stack([ids, np.ones(n, dtype=np.int64), atom_type]).astype(np.int64)
+    header = [
+        f"# {title} (lmpnet: kind {network.kind}, seed {network.seed})",
+        "",
+        f"{n} atoms",
+        f"{e} bonds",
+        "2 atom types",
+        f"{types.n_types} bond types",
+        "",
+        f"{lo[0]:.17g} {hi[0]:.17g} xlo xhi",
+        f"{lo[1]:.17g} {hi[1]:.17g} ylo yhi",
+        "-0.5 0.5 zlo zhi",
+        "",
+        "Masses",
+        "",
+        f"{INTERIOR_TYPE} 1",
+        f"{HELD_TYPE} 1",
+        "",
+    ]
+    with open(path, "w") as out:
+        out.write("\n".join(header))
+        if types.style != "table":
+            coeffs = types.coefficients()
+            table = np.column_stack([np.arange(1, types.n_types + 1), coeffs])
+            out.write(f"\nBond Coeffs # {types.style}\n\n")
+            out.write(_rows(table, "%d" + " %.17g" * coeffs.shape[1]))
+        out.write("\nAtoms # bond\n\n")
+        atom_rows = np.column_stack([atoms.astype(float), x, np.zeros(n)])
+        out.write(_rows(atom_rows, "%d %d %d %.17g %.17g %.17g"))
+        out.write("\nBonds\n\n")
+        bonds = np.column_stack([np.arange(1, e + 1), types.of_edge, network.edges + 1])
+        out.write(_rows(bonds, "%d %d %d %d"))
+    return path
+
+
+def read_data(path: str | Path) -> dict:
+    """Read a data file written by :func:`write_data` back into arrays.
+
+    Returns a dict with ``positions (N, 2)``, ``boundary (N,)``, ``edges (E, 2)`` (0-based, in
+    bond-ID order), ``bond_type (E,)`` and ``bond_coeffs (T, n)`` (empty for table styles).
+    """
+    sections: dict[str, list[str]] = {}
+    current = None
+    with open(path) as f:
+        for raw in f:
+            line = raw.split("#", 1)[0].strip()
+            if not line:
+                continue
+            if line in ("Masses", "Atoms", "Bonds", "Bond Coeffs"):
+                current = line
+                sections[current] = []
+            elif current is not None:
+                sections[current].append(line)
+    atoms = np.loadtxt(sections["Atoms"], ndmin=2)
+    atoms = atoms[np.argsort(atoms[:, 0])]
+    bonds = np.loadtxt(sections["Bonds"], dtype=np.int64, ndmin=2)
+    bonds = bonds[np.argsort(bonds[:, 0])]
+    coeffs = np.loadtxt(sections.get("Bond Coeffs", []), ndmin=2)
+    if coeffs.size:
+        coeffs = coeffs[np.argsort(coeffs[:, 0])][:, 1:]
+    return {
+        "positions": atoms[:, 3:5],
+        "boundary": atoms[:, 2].astype(int) == HELD_TYPE,
+        "edges": bonds[:, 2:4] - 1,
+        "bond_type": bonds[:, 1],
+        "bond_coeffs": coeffs,
+    }

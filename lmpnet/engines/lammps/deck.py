@@ -1,0 +1,73 @@
+"""LAMMPS input decks rendered from ``templates/`` (shipped as the package ``lmpnet.templates``).
+
+A deck is a sequence of blocks, each one template file whose ``@name`` placeholders are filled
+with typed values only: numbers (written to round-trip exactly), names from fixed lists, and
+tuples of those (a command's arguments). A value that is not a number and not a plain token
+(letters, digits, ``_ . -``) is refused, so nothing can inject
+a LAMMPS command (``shell``, ``python``, ``include`` ...) into a deck. LAMMPS's own ``${dir}``
+variable (the folder of the data file, ``.`` by default) is left for LAMMPS to expand.
+"""
+
+from __future__ import annotations
+
+import re
+import string
+from importlib import resources
+
+import numpy as np
+
+from lmpnet.errors import ParameterError
+
+__all__ = ["Deck", "render"]
+
+_TOKEN = re.compile(r"^[A-Za-z0-9_.\-]+$")
+
+
+class _Template(string.Template):
+    delimiter = "@"
+
+
+def _format(name: str, value) -> str:
+    if isinstance(value, (bool, np.bool_)):
+        raise ParameterError(f"deck value {name} = {value!r}; expected a number or a name")
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    if isinstance(value, (float, np.floating)):
+        if not np.isfinite(value):
+            raise ParameterError(f"deck value {name} = {value!r}; expected a finite number")
+        return repr(float(value))  # shortest text that reads back to the same double
+    if isinstance(value, str) and _TOKEN.match(value):
+        return value
+    if isinstance(value, tuple) and value:
+        return " ".join(_format(name, v) for v in value)
+    raise ParameterError(
+        f"deck value {name} = {value!r}; expected a number or a plain name "
+        "(letters, digits, '_', '.', '-')"
+    )
+
+
+def render(block: str, **values) -> str:
+    """One template block with its placeholders filled; every placeholder must be given."""
+    source = resources.files("lmpnet.templates").joinpath(f"{block}.lmp").read_text()
+    template = _Template(source)
+    needed = {m.group("named") or m.group("braced") for m in template.pattern.finditer(source)}
+    needed.discard(None)
+    missing = needed - set(values)
+    if missing:
+        raise ParameterError(f"template {block}.lmp needs {', '.join(sorted(missing))}")
+    return template.substitute({name: _format(name, values[name]) for name in needed})
+
+
+class Deck:
+    """An input deck built block by block; ``text`` is what LAMMPS reads."""
+
+    def __init__(self) -> None:
+        self.blocks: list[str] = []
+
+    def add(self, block: str, **values) -> Deck:
+        self.blocks.append(render(block, **values))
+        return self
+
+    @property
+    def text(self) -> str:
+        return "".join(b if b.endswith("\n") else b + "\n" for b in self.blocks)

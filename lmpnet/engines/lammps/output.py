@@ -1,0 +1,124 @@
+"""Reading what a LAMMPS run wrote: the log's minimization statistics and the dumps.
+
+Dumps are parsed in one vectorized call each (no per-line Python loop), and per-bond rows,
+which LAMMPS writes in its own order (rank by rank under MPI), are matched to the network's
+edges through their atom IDs.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from lmpnet.errors import LammpsError
+
+__all__ = ["MinimizeStats", "read_atoms", "read_bonds", "read_minimize_stats"]
+
+
+@dataclass(frozen=True)
+class MinimizeStats:
+    """One ``Minimization stats`` block of a LAMMPS log."""
+
+    stop_reason: str
+    energy_initial: float
+    energy_final: float
+    fnorm_initial: float
+    fnorm_final: float
+    fmax_final: float
+    iterations: int
+    evaluations: int
+
+
+_BLOCK = re.compile(
+    r"Stopping criterion = (?P<stop>.*?)\n.*?"
+    r"Energy initial, next-to-last, final =\s*\n\s*(?P<e0>\S+)\s+\S+\s+(?P<e1>\S+)\s*\n.*?"
+    r"Force two-norm initial, final = (?P<f0>\S+) (?P<f1>\S+)\s*\n.*?"
+    r"Force max component initial, final = \S+ (?P<fmax>\S+)\s*\n.*?"
+    r"Iterations, force evaluations = (?P<it>\d+) (?P<ev>\d+)",
+    re.S,
+)
+
+
+def read_minimize_stats(log_text: str) -> list[MinimizeStats]:
+    """Every minimization block of a LAMMPS log, in order."""
+    return [
+        MinimizeStats(
+            stop_reason=m["stop"].strip(),
+            energy_initial=float(m["e0"]),
+            energy_final=float(m["e1"]),
+            fnorm_initial=float(m["f0"]),
+            fnorm_final=float(m["f1"]),
+            fmax_final=float(m["fmax"]),
+            iterations=int(m["it"]),
+            evaluations=int(m["ev"]),
+        )
+        for m in _BLOCK.finditer(log_text)
+    ]
+
+
+def _read_table(path: Path, header_lines: int, columns: int) -> np.ndarray:
+    text = Path(path).read_text()
+    head = text.split("\n", header_lines)
+    if len(head) <= header_lines:
+        raise LammpsError(f"dump {path} is truncated (fewer than {header_lines} header lines)")
+    expected = int(head[3])
+    values = np.array(head[header_lines].split(), dtype=float)
+    if values.size != expected * columns:
+        raise LammpsError(
+            f"dump {path}: {values.size} values, expected {expected} rows of {columns} columns"
+        )
+    return values.reshape(expected, columns)
+
+
+def read_atoms(path: str | Path, n_nodes: int) -> dict[str, np.ndarray]:
+    """Positions ``(N, 2)`` and forces ``(N, 2)`` of a ``write_dump ... id type x y fx fy``."""
+    table = _read_table(Path(path), 9, 6)
+    if len(table) != n_nodes:
+        raise LammpsError(f"dump {path} has {len(table)} atoms; the network has {n_nodes}")
+    ids = table[:, 0].astype(np.int64)
+    order = np.argsort(ids)
+    if not np.array_equal(ids[order], np.arange(1, n_nodes + 1)):
+        raise LammpsError(f"dump {path}: atom IDs are not 1..{n_nodes}")
+    table = table[order]
+    return {"positions": table[:, 2:4], "forces": table[:, 4:6]}
+
+
+def read_bonds(path: str | Path, edges: np.ndarray) -> dict[str, np.ndarray]:
+    """Per-bond rows of ``batom1 batom2 dist dx dy force engpot``, aligned with ``edges``.
+
+    Returns ``lengths (E,)``, ``vectors (E, 2)`` as ``x[j] - x[i]`` of edge ``(i, j)``,
+    ``tensions (E,)`` (``-force``: LAMMPS's ``force`` is ``-dE/dr``, negative in tension) and
+    ``energies (E,)``. Raises :class:`LammpsError` if any bond is missing or repeated.
+    """
+    table = _read_table(Path(path), 9, 7)
+    n_nodes = int(edges.max()) + 1
+    a = table[:, 0].astype(np.int64) - 1
+    b = table[:, 1].astype(np.int64) - 1
+    key_rows = np.minimum(a, b) * n_nodes + np.maximum(a, b)
+    key_edges = np.minimum(edges[:, 0], edges[:, 1]) * n_nodes + np.maximum(
+        edges[:, 0], edges[:, 1]
+    )
+    order = np.argsort(key_edges)
+    where = np.searchsorted(key_edges, key_rows, sorter=order)
+    where = np.clip(where, 0, len(order) - 1)
+    index = order[where]
+    found = key_edges[index] == key_rows
+    if len(table) != len(edges) or not found.all() or len(np.unique(index)) != len(edges):
+        raise LammpsError(
+            f"dump {path}: {len(table)} bond rows, {int(found.sum())} matched to the "
+            f"{len(edges)} edges; bonds were lost or duplicated"
+        )
+    aligned = np.empty_like(table)
+    aligned[index] = table
+    # LAMMPS's dx, dy are x[batom1] - x[batom2]; ours are x[j] - x[i] of edge (i, j).
+    same_order = (aligned[:, 0].astype(np.int64) - 1) == edges[:, 0]
+    sign = np.where(same_order, -1.0, 1.0)
+    return {
+        "lengths": aligned[:, 2],
+        "vectors": aligned[:, 3:5] * sign[:, None],
+        "tensions": -aligned[:, 5],
+        "energies": aligned[:, 6],
+    }

@@ -1,0 +1,240 @@
+"""The paper's four network classes, as pure functions of their parameters and a seed.
+
+All lengths are in units of the lattice spacing ``l_tri = 1``. Every generator draws from
+``numpy.random.default_rng(seed)`` in a fixed order, so the same seed gives the same network bit
+for bit; classes II and III with seed ``s`` start from the very class I network of seed ``s``
+(positions are drawn first), so disorder classes can be compared realization by realization.
+
+- **I** (:func:`length_disorder`): triangular lattice of ``ny`` rows of ``nx`` nodes, odd rows
+  offset by half a spacing, each node moved by ``(dx, dy)`` uniform in ``[-dl, dl]^2``.
+- **II** (:func:`stiffness_disorder`): class I with a fraction of the edges set to ``D = 1``.
+- **III** (:func:`topological_disorder`): class I with a fraction of the edges deleted, each
+  only while both its nodes keep degree >= 3 (no deletion pushes a degree below 3; the lattice's
+  corners, of degree 2 and 3, keep all their edges).
+- **IV** (:func:`nearest_neighbour`): uniform random nodes joined to their nearest neighbours.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+from lmpnet.errors import ParameterError
+from lmpnet.network import Network
+
+__all__ = [
+    "CLASSES",
+    "length_disorder",
+    "make_network",
+    "nearest_neighbour",
+    "stiffness_disorder",
+    "topological_disorder",
+    "triangular_lattice",
+]
+
+ROW_HEIGHT = np.sqrt(3.0) / 2.0
+
+
+def _check(name: str, value, lo=None, hi=None, integer=False, lo_open=False):
+    if integer:
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+            raise ParameterError(f"{name} = {value!r}; expected an integer")
+    elif isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ParameterError(f"{name} = {value!r}; expected a number")
+    if not np.isfinite(value):
+        raise ParameterError(f"{name} = {value!r}; expected a finite number")
+    if lo is not None and (value <= lo if lo_open else value < lo):
+        raise ParameterError(f"{name} = {value!r}; expected {'>' if lo_open else '>='} {lo}")
+    if hi is not None and value > hi:
+        raise ParameterError(f"{name} = {value!r}; expected <= {hi}")
+    return value
+
+
+def _check_seed(seed):
+    if seed is None or isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
+        raise ParameterError(f"seed = {seed!r}; expected an integer (every network needs one)")
+    if seed < 0:
+        raise ParameterError(f"seed = {seed!r}; expected >= 0")
+    return int(seed)
+
+
+def triangular_lattice(nx: int = 50, ny: int = 58) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The regular triangular lattice: positions ``(nx*ny, 2)``, edges ``(E, 2)``, boundary mask.
+
+    Node ``r * nx + c`` sits at ``(c + (r % 2) / 2, r * sqrt(3)/2)``. Edges: ``(ny)(nx-1)`` along
+    the rows and ``(ny-1)(2 nx - 1)`` between rows (8485 in all for 50 x 58). The boundary is the
+    first and last row and the first and last node of every row.
+    """
+    _check("nx", nx, lo=2, integer=True)
+    _check("ny", ny, lo=2, integer=True)
+    rows, cols = np.divmod(np.arange(nx * ny), nx)
+    positions = np.column_stack([cols + 0.5 * (rows % 2), rows * ROW_HEIGHT])
+    index = np.arange(nx * ny).reshape(ny, nx)
+    along = np.column_stack([index[:, :-1].ravel(), index[:, 1:].ravel()])
+    # Between row r and r+1: an even row's node c touches c-1 and c above; an odd row's, c and c+1.
+    even, odd = index[0:-1:2], index[1:-1:2]
+    up_even, up_odd = index[1::2], index[2::2]
+    between = [
+        np.column_stack([even.ravel(), up_even.ravel()]),
+        np.column_stack([even[:, 1:].ravel(), up_even[:, :-1].ravel()]),
+        np.column_stack([odd.ravel(), up_odd.ravel()]),
+        np.column_stack([odd[:, :-1].ravel(), up_odd[:, 1:].ravel()]),
+    ]
+    edges = np.concatenate([along, *between])
+    edges = edges[np.lexsort((edges[:, 1], edges[:, 0]))]
+    boundary = (rows == 0) | (rows == ny - 1) | (cols == 0) | (cols == nx - 1)
+    return positions, edges, boundary
+
+
+def _lattice_cell(nx: int, ny: int) -> tuple[float, float, float, float]:
+    # The rectangle the boundary outlines: (nx - 1/2) x (ny - 1) sqrt(3)/2 (DESIGN.md).
+    return (0.0, 0.0, nx - 0.5, (ny - 1) * ROW_HEIGHT)
+
+
+def length_disorder(seed: int, nx: int = 50, ny: int = 58, dl: float = 0.35) -> Network:
+    """Class I: the triangular lattice with every node moved uniformly in ``[-dl, dl]^2``."""
+    seed = _check_seed(seed)
+    _check("dl", dl, lo=0.0)
+    positions, edges, boundary = triangular_lattice(nx, ny)
+    rng = np.random.default_rng(seed)
+    positions = positions + rng.uniform(-dl, dl, size=positions.shape)
+    return Network(
+        positions, edges, boundary, cell=_lattice_cell(nx, ny), kind="I",
+        params={"nx": nx, "ny": ny, "dl": float(dl)}, seed=seed,
+    )  # fmt: skip
+
+
+def _with_rng(seed: int, nx: int, ny: int, dl: float):
+    base = length_disorder(seed, nx=nx, ny=ny, dl=dl)
+    rng = np.random.default_rng(seed)
+    rng.uniform(size=base.positions.shape)  # replay the draws of class I, then continue
+    return base, rng
+
+
+def stiffness_disorder(
+    seed: int, nx: int = 50, ny: int = 58, dl: float = 0.35, stiffness_fraction: float = 1.0
+) -> Network:
+    """Class II: class I with ``round(p E)`` edges (Python's round) drawn at random set to D = 1."""
+    _check("stiffness_fraction", stiffness_fraction, lo=0.0, hi=1.0)
+    base, rng = _with_rng(_check_seed(seed), nx, ny, dl)
+    n_switched = round(stiffness_fraction * base.n_edges)
+    switched = np.zeros(base.n_edges, dtype=bool)
+    switched[rng.permutation(base.n_edges)[:n_switched]] = True
+    return base.replace(
+        stiffness_disorder=switched, kind="II",
+        params={**base.params, "stiffness_fraction": float(stiffness_fraction)},
+    )  # fmt: skip
+
+
+def topological_disorder(
+    seed: int, nx: int = 50, ny: int = 58, dl: float = 0.35, delete_fraction: float = 0.25
+) -> Network:
+    """Class III: class I with ``round(f E)`` edges deleted, none pushing a degree below 3.
+
+    Edges are visited in a random order; one is deleted when both its nodes have degree > 3.
+    Raises :class:`~lmpnet.errors.ParameterError` when the fraction cannot be reached.
+    """
+    _check("delete_fraction", delete_fraction, lo=0.0, hi=1.0)
+    base, rng = _with_rng(_check_seed(seed), nx, ny, dl)
+    target = round(delete_fraction * base.n_edges)
+    degree = base.degree.copy()
+    keep = np.ones(base.n_edges, dtype=bool)
+    deleted = 0
+    if target:
+        for b in rng.permutation(base.n_edges):
+            i, j = base.edges[b]
+            if degree[i] > 3 and degree[j] > 3:
+                keep[b] = False
+                degree[i] -= 1
+                degree[j] -= 1
+                deleted += 1
+                if deleted == target:
+                    break
+    if deleted < target:
+        raise ParameterError(
+            f"delete_fraction = {delete_fraction!r} asks for {target} deleted edges, but only "
+            f"{deleted} ({deleted / base.n_edges:.4f} of {base.n_edges}) could be deleted while "
+            f"every node keeps degree >= 3 (seed {seed})"
+        )
+    return base.keep_edges(
+        keep, kind="III",
+        params={**base.params, "delete_fraction": float(delete_fraction)},
+    )  # fmt: skip
+
+
+def nearest_neighbour(
+    seed: int,
+    n_nodes: int = 2696,
+    side: float = 49.0,
+    neighbors: int = 4,
+    boundary_layer: float = 1.0,
+) -> Network:
+    """Class IV: ``n_nodes`` uniform in a square of ``side``, each joined to its nearest neighbours.
+
+    Mutual pairs are merged, only the largest connected component is kept (node order preserved),
+    and nodes within ``boundary_layer`` of the square's edges are the boundary. ``params`` keeps
+    the requested ``n_nodes``; ``Network.n_nodes`` is the size of the kept component.
+    """
+    seed = _check_seed(seed)
+    _check("neighbors", neighbors, lo=1, integer=True)
+    _check("n_nodes", n_nodes, lo=neighbors + 1, integer=True)
+    _check("side", side, lo=0.0, lo_open=True)
+    _check("boundary_layer", boundary_layer, lo=0.0, hi=side / 2, lo_open=True)
+    rng = np.random.default_rng(seed)
+    points = rng.uniform(0.0, side, size=(n_nodes, 2))
+    _, nearest = cKDTree(points).query(points, k=neighbors + 1)
+    pairs = np.column_stack([np.repeat(np.arange(n_nodes), neighbors), nearest[:, 1:].ravel()])
+    pairs = np.unique(np.sort(pairs, axis=1), axis=0)
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n_nodes,) * 2)
+    _, labels = connected_components(graph, directed=False)
+    largest = np.argmax(np.bincount(labels))
+    kept = np.flatnonzero(labels == largest)
+    new_index = np.full(n_nodes, -1)
+    new_index[kept] = np.arange(len(kept))
+    edges = new_index[pairs]
+    edges = edges[(edges >= 0).all(axis=1)]
+    points = points[kept]
+    near_edge = np.minimum(points, side - points).min(axis=1) <= boundary_layer
+    return Network(
+        points, edges, near_edge, cell=(0.0, 0.0, float(side), float(side)), kind="IV",
+        params={"n_nodes": n_nodes, "side": float(side), "neighbors": neighbors,
+                "boundary_layer": float(boundary_layer)},
+        seed=seed,
+    )  # fmt: skip
+
+
+CLASSES = {
+    "I": length_disorder,
+    "II": stiffness_disorder,
+    "III": topological_disorder,
+    "IV": nearest_neighbour,
+}
+"""The generator of each network class."""
+
+
+def make_network(kind: str, seed: int, **params) -> Network:
+    """Build a network of class ``kind`` (``"I"``, ``"II"``, ``"III"`` or ``"IV"``).
+
+    Args:
+        kind: the network class.
+        seed: the random seed (required; same seed, same network).
+        **params: the class's parameters (see the generator of each class); an unknown name is
+            an error that lists the known ones.
+
+    Example:
+        >>> net = make_network("I", seed=1)
+        >>> net.n_nodes, net.n_edges
+        (2900, 8485)
+    """
+    if kind not in CLASSES:
+        raise ParameterError(f"kind = {kind!r}; expected one of {', '.join(CLASSES)}")
+    generator = CLASSES[kind]
+    known = generator.__code__.co_varnames[1 : generator.__code__.co_argcount]
+    unknown = sorted(set(params) - set(known))
+    if unknown:
+        raise ParameterError(
+            f"unknown parameter(s) {', '.join(unknown)} for class {kind}; known: {', '.join(known)}"
+        )
+    return generator(seed, **params)

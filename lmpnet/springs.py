@@ -1,0 +1,242 @@
+r"""The spring laws: the one definition of every spring's energy.
+
+For a spring of current length ``l`` (``l1`` in the paper), rest length ``lt`` and
+``r = l - lt``:
+
+.. math::
+
+    \text{harmonic:}\quad e(l) = \tfrac12 c_2 r^2 \qquad
+    \text{quartic:}\quad e(l) = \tfrac12 c_2 r^2 + \tfrac14 c_4 r^4
+
+with the stiffness switch ``D`` (``Network.stiffness_disorder``)::
+
+    D = l0 (stiffness_disorder False):  c2 = k,       c4 = k
+    D = 1  (stiffness_disorder True):   c2 = k / l0,  c4 = k / l0**3
+
+Everything else is derived here from :meth:`Springs.bond_energy` and its two derivatives: the
+node forces ``f = -dE/dx`` and the sparse Hessian used by the reference engine, and the LAMMPS
+coefficients and tables (:meth:`Springs.lammps_coefficients`, :meth:`Springs.tabulate`). This is
+the single place where LAMMPS's conventions are converted:
+
+    bond_style harmonic:  E = K (r - r0)^2                        K = c2/2, r0 = lt
+    bond_style class2:    E = K2 dr^2 + K3 dr^3 + K4 dr^4          K2 = c2/2, K3 = 0, K4 = c4/4
+    bond_style table:     rows (r, E(r), F(r) = -dE/dr)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from lmpnet.errors import ParameterError
+from lmpnet.network import Network
+
+__all__ = [
+    "LAMMPS_STYLES",
+    "LAWS",
+    "Springs",
+    "check_law",
+    "spring_curvature",
+    "spring_energy",
+    "spring_tension",
+]
+
+LAWS = ("harmonic", "quartic")
+"""The spring laws: ``"harmonic"`` (the paper's "linear") and ``"quartic"`` ("nonlinear")."""
+
+LAMMPS_STYLES = {"harmonic": ("harmonic", "table"), "quartic": ("class2", "table")}
+"""LAMMPS bond styles that represent each law; the first is exact and is the default."""
+
+
+def check_law(law: str) -> str:
+    """Return ``law`` if it is one of :data:`LAWS`, else raise naming the allowed values."""
+    if law not in LAWS:
+        raise ParameterError(f"law = {law!r}; expected one of {', '.join(map(repr, LAWS))}")
+    return law
+
+
+def spring_energy(l, c2, c4, lt):
+    """Energy of a spring of length ``l``: ``e = c2 r^2 / 2 + c4 r^4 / 4`` with ``r = l - lt``."""
+    r = l - lt
+    r2 = r * r
+    return 0.5 * c2 * r2 + 0.25 * c4 * r2 * r2
+
+
+def spring_tension(l, c2, c4, lt):
+    """Tension ``t = de/dl = c2 r + c4 r^3``: positive when stretched (LAMMPS's F is ``-t``)."""
+    r = l - lt
+    return c2 * r + c4 * r * r * r
+
+
+def spring_curvature(l, c2, c4, lt):
+    """Curvature ``d2e/dl2 = c2 + 3 c4 r^2``."""
+    r = l - lt
+    return c2 + 3.0 * c4 * r * r
+
+
+@dataclass(frozen=True, eq=False)
+class Springs:
+    """Per-edge coefficients of one law on one network, with energy, forces and Hessian.
+
+    Attributes:
+        law: ``"harmonic"`` or ``"quartic"``.
+        edges: ``(E, 2)`` node indices, as in the network.
+        n_nodes: number of nodes ``N``.
+        c2, c4: ``(E,)`` coefficients of ``r^2 / 2`` and ``r^4 / 4`` (``c4 = 0`` for harmonic).
+        lt: ``(E,)`` rest lengths.
+    """
+
+    law: str
+    edges: np.ndarray
+    n_nodes: int
+    c2: np.ndarray
+    c4: np.ndarray
+    lt: np.ndarray
+
+    @classmethod
+    def of(cls, network: Network, law: str) -> Springs:
+        """The springs of ``network`` under ``law`` (c2, c4 from k, l0 and the D switch)."""
+        check_law(law)
+        sd = network.stiffness_disorder
+        # D = 1 divides by l0; Network guarantees l0 > 0 wherever stiffness_disorder is set.
+        l0 = np.where(sd, network.l0, 1.0)
+        c2 = np.where(sd, network.k / l0, network.k)
+        if law == "quartic":
+            c4 = np.where(sd, network.k / l0**3, network.k)
+        else:
+            c4 = np.zeros_like(c2)
+        for name, c in (("c2", c2), ("c4", c4)):
+            bad = ~np.isfinite(c)
+            if bad.any():
+                b = int(np.flatnonzero(bad)[0])
+                raise ParameterError(
+                    f"{name}[{b}] = {c[b]!r} (k = {network.k[b]!r}, l0 = {network.l0[b]!r}): "
+                    "the stiffness overflows"
+                )
+        return cls(law, network.edges, network.n_nodes, c2, c4, network.rest_length.copy())
+
+    # -- one spring, as a function of its length l ------------------------------------------
+
+    def bond_energy(self, l: np.ndarray) -> np.ndarray:
+        """``(E,)`` energies ``e(l)`` (see :func:`spring_energy`)."""
+        return spring_energy(l, self.c2, self.c4, self.lt)
+
+    def bond_tension(self, l: np.ndarray) -> np.ndarray:
+        """``(E,)`` tensions ``de/dl`` (see :func:`spring_tension`)."""
+        return spring_tension(l, self.c2, self.c4, self.lt)
+
+    def bond_curvature(self, l: np.ndarray) -> np.ndarray:
+        """``(E,)`` curvatures ``d2e/dl2`` (see :func:`spring_curvature`)."""
+        return spring_curvature(l, self.c2, self.c4, self.lt)
+
+    def _tension_over_length(self, l: np.ndarray) -> np.ndarray:
+        """``t(l) / l``, exact and finite at ``l = 0`` where ``lt = 0``: ``c2 + c4 l^2``."""
+        zero_rest = self.lt == 0
+        out = self.c2 + self.c4 * l * l
+        if not zero_rest.all():
+            t = self.bond_tension(l)
+            np.divide(t, l, out=out, where=~zero_rest)
+        return out
+
+    # -- the whole network, as a function of node positions x (N, 2) ------------------------
+
+    def bond_vectors(self, x: np.ndarray) -> np.ndarray:
+        """``(E, 2)`` vectors ``d = x[j] - x[i]``."""
+        return x[self.edges[:, 1]] - x[self.edges[:, 0]]
+
+    def energy(self, x: np.ndarray) -> float:
+        """Total energy ``E = sum_b e(|d_b|)``."""
+        return float(self.bond_energy(np.linalg.norm(self.bond_vectors(x), axis=1)).sum())
+
+    def forces(self, x: np.ndarray) -> np.ndarray:
+        """``(N, 2)`` node forces ``f = -dE/dx``; spring ``(i, j)`` pulls ``i`` by ``+t d / l``."""
+        d = self.bond_vectors(x)
+        l = np.linalg.norm(d, axis=1)
+        pull = self._tension_over_length(l)[:, None] * d
+        f = np.zeros((self.n_nodes, 2))
+        np.add.at(f, self.edges[:, 0], pull)
+        np.add.at(f, self.edges[:, 1], -pull)
+        return f
+
+    def hessian(self, x: np.ndarray) -> sp.csr_matrix:
+        r"""``(2N, 2N)`` sparse Hessian ``d2E/dx2``, degrees of freedom ordered ``x0, y0, x1, ...``.
+
+        Each spring adds the block :math:`K = g I + h\, d d^T` with :math:`g = e'/l` and
+        :math:`h = (e'' - g)/l^2` at ``+`` on the ``(i,i)``, ``(j,j)`` and ``-`` on the
+        ``(i,j)``, ``(j,i)`` positions. For ``lt = 0``, ``h = 2 c4`` exactly (no division).
+        """
+        d = self.bond_vectors(x)
+        l = np.linalg.norm(d, axis=1)
+        g = self._tension_over_length(l)
+        h = 2.0 * self.c4.copy()
+        nonzero_rest = self.lt != 0
+        if nonzero_rest.any():
+            with np.errstate(divide="ignore", invalid="ignore"):
+                h_rest = (self.bond_curvature(l) - g) / (l * l)
+            h[nonzero_rest] = h_rest[nonzero_rest]
+        block = g[:, None, None] * np.eye(2) + h[:, None, None] * d[:, :, None] * d[:, None, :]
+        i, j = self.edges[:, 0], self.edges[:, 1]
+        dof = np.stack([2 * i, 2 * i + 1, 2 * j, 2 * j + 1], axis=1)  # (E, 4)
+        full = np.block([[block, -block], [-block, block]])  # (E, 4, 4)
+        rows = np.repeat(dof, 4, axis=1).ravel()
+        cols = np.tile(dof, (1, 4)).ravel()
+        n = 2 * self.n_nodes
+        return sp.csr_matrix((full.ravel(), (rows, cols)), shape=(n, n))
+
+    def laplacian(self, weights: np.ndarray | None = None) -> sp.csr_matrix:
+        """``(N, N)`` graph Laplacian with edge weights (``c2`` by default).
+
+        ``(L x)_i = sum_j w_ij (x_i - x_j)``.
+        """
+        w = self.c2 if weights is None else weights
+        i, j = self.edges[:, 0], self.edges[:, 1]
+        n = self.n_nodes
+        off = sp.coo_matrix((-w, (i, j)), shape=(n, n))
+        off = off + off.T
+        return (off - sp.diags(np.asarray(off.sum(axis=1)).ravel())).tocsr()
+
+    def convexity(self, interior: np.ndarray) -> float:
+        r"""Strong-convexity modulus ``mu`` of the energy in the ``interior`` coordinates, or NaN.
+
+        With zero rest lengths both laws are strongly convex with ``mu = lambda_min(L_II)``, the
+        smallest eigenvalue of the interior block of the ``c2`` Laplacian: the harmonic Hessian
+        is ``L (x) I_2`` and the quartic term only adds positive semi-definite blocks
+        ``c4 (l^2 I + 2 d d^T)``. Hence, at any positions with interior force vector ``F``,
+
+        .. math:: \|x - x^*\|_2 \le \|F\|_2 / \mu
+
+        a rigorous bound on the distance to the exact minimum. NaN when some ``lt != 0``.
+        """
+        if np.any(self.lt != 0):
+            return float("nan")
+        from scipy.sparse.linalg import eigsh
+
+        block = self.laplacian()[interior][:, interior].tocsc()
+        if block.shape[0] == 0:
+            return float("inf")
+        if block.shape[0] < 3:
+            return float(np.linalg.eigvalsh(block.toarray()).min())
+        return float(eigsh(block, k=1, sigma=0.0, which="LM", return_eigenvectors=False)[0])
+
+    # -- LAMMPS conventions: converted here and nowhere else ---------------------------------
+
+    def lammps_coefficients(self, style: str) -> np.ndarray:
+        """``(E, n)`` LAMMPS ``bond_coeff`` values per edge, exact for ``style``.
+
+        ``harmonic``: ``(K, r0) = (c2/2, lt)`` (harmonic law only);
+        ``class2``: ``(r0, K2, K3, K4) = (lt, c2/2, 0, c4/4)``.
+        """
+        if style == "harmonic":
+            if np.any(self.c4 != 0):
+                raise ParameterError("bond_style harmonic cannot represent the quartic law")
+            return np.column_stack([0.5 * self.c2, self.lt])
+        if style == "class2":
+            return np.column_stack([self.lt, 0.5 * self.c2, np.zeros_like(self.c2), 0.25 * self.c4])
+        raise ParameterError(f"style = {style!r}; expected 'harmonic' or 'class2'")
+
+    @staticmethod
+    def tabulate(r: np.ndarray, c2: float, c4: float, lt: float) -> tuple[np.ndarray, np.ndarray]:
+        """Energy ``E(r)`` and LAMMPS table force ``F(r) = -dE/dr`` of one spring at ``r``."""
+        return spring_energy(r, c2, c4, lt), -spring_tension(r, c2, c4, lt)

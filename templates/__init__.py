@@ -1,0 +1,1 @@
+"""The LAMMPS input templates of lmpnet (``*.lmp``), shipped inside the wheel."""

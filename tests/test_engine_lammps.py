@@ -1,0 +1,201 @@
+"""The LAMMPS engine against springs.py and the reference engine: the cross-checks.
+
+Tolerances are derived, not tuned:
+
+- exact bond styles (harmonic, class2) agree with springs.py to round-off: relative 1e-12 on
+  energies (8485 terms of O(1) summed in a different order) and 1e-12 of the largest force;
+- tables agree within the spline bound 5/384 dr^4 6 c4 per bond (computed by the engine from
+  the table spacing, :func:`lmpnet.engines.lammps.tables.energy_error_bound`); their forces are
+  cubic in r, which a clamped cubic spline reproduces but for round-off;
+- relaxed positions: both energies are strongly convex with modulus mu (Springs.convexity), so
+  each result lies within force_norm / mu of the exact minimum (Relaxed.error_bound), and two
+  results within the sum of their bounds.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import CLASSES, LAWS
+
+import lmpnet
+from lmpnet.engines.lammps import evaluate, run_deck
+from lmpnet.springs import Springs
+
+STYLES = [
+    ("harmonic", "harmonic"),
+    ("harmonic", "table"),
+    ("quartic", "class2"),
+    ("quartic", "table"),
+]
+
+
+@pytest.mark.parametrize("kind", CLASSES)
+@pytest.mark.parametrize(("law", "style"), STYLES)
+def test_initial_energy_and_forces_match_springs(networks, kind, law, style):
+    net = networks[kind]
+    springs = Springs.of(net, law)
+    # Class II has one stiffness per bond: tables need binning, and are then compared with the
+    # binned springs LAMMPS simulates.
+    bins = 64 if (style == "table" and kind == "II") else None
+    out = evaluate(net, springs, net.positions, bond_style=style, stiffness_bins=bins)
+    springs = out["options"]["types"].springs(net)
+    energy = springs.energy(net.positions)
+    forces = springs.forces(net.positions)
+    scale = np.abs(forces).max()
+    if style == "table":
+        bound = out["options"]["table_error"]  # per bond
+        assert abs(out["energy"] - energy) <= bound.sum() + 1e-12 * abs(energy)
+        assert np.all(np.abs(out["energies"] - springs.bond_energy(net.lengths())) <= bound + 1e-12)
+    else:
+        assert out["energy"] == pytest.approx(energy, rel=1e-12)
+        np.testing.assert_allclose(
+            out["energies"], springs.bond_energy(net.lengths()), rtol=1e-12, atol=1e-14
+        )
+    interior = net.interior
+    np.testing.assert_allclose(
+        out["forces"][interior], forces[interior], rtol=0, atol=1e-12 * scale
+    )
+    np.testing.assert_array_equal(out["forces"][net.boundary], 0.0)  # fix setforce holds them
+    np.testing.assert_allclose(
+        out["tensions"], springs.bond_tension(net.lengths()), rtol=0, atol=1e-12 * scale
+    )
+    np.testing.assert_allclose(out["vectors"], net.bond_vectors(), rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("kind", CLASSES)
+@pytest.mark.parametrize("law", LAWS)
+def test_relaxed_positions_match_reference(networks, reference, kind, law):
+    result = lmpnet.relax(networks[kind], law, engine="lammps", ftol=1e-10)
+    ref = reference[kind, law]
+    assert result.converged and ref.converged
+    assert result.force_norm <= 1e-10
+    bound = result.error_bound + ref.error_bound
+    assert np.isfinite(bound)
+    error = np.linalg.norm(result.positions - ref.positions)
+    assert error <= bound, f"{error:.3g} > bound {bound:.3g}"
+    np.testing.assert_array_equal(
+        result.positions[networks[kind].boundary], networks[kind].positions[networks[kind].boundary]
+    )
+    # Energy: E(x) - E(x*) <= |F|^2 / (2 mu) for a strongly convex energy.
+    mu = result.springs.convexity(networks[kind].interior)
+    assert result.energy - ref.energy <= (
+        result.force_norm**2 + ref.force_norm**2
+    ) / mu + 1e-12 * abs(ref.energy)
+    # The per-bond tensions LAMMPS reports are springs.py's at LAMMPS's positions.
+    np.testing.assert_allclose(
+        result.bond_forces,
+        result.springs.bond_tension(result.bond_lengths),
+        rtol=0,
+        atol=1e-12 * np.abs(result.bond_forces).max(),
+    )
+
+
+@pytest.mark.parametrize("dl", [0.0, 0.35, 0.5])
+def test_quartic_table_relaxes_like_class2(dl):
+    net = lmpnet.make_network("I", seed=3, dl=dl)
+    exact = lmpnet.relax(net, "quartic", bond_style="class2")
+    table = lmpnet.relax(net, "quartic", bond_style="table", table_points=4000)
+    assert table.options["bond_style"] == "table"
+    # The table law differs from the exact one by at most its spline error; its minimum moves by
+    # that much at most (the force spline is exact), so the two agree within their bounds.
+    assert (
+        np.linalg.norm(exact.positions - table.positions) <= exact.error_bound + table.error_bound
+    )
+    assert abs(exact.energy - table.energy) <= table.options["table_energy_error_bound"] + 1e-9
+
+
+def test_table_refuses_bonds_that_collapse_to_zero_length(networks):
+    # Class IV has "twin" nodes that zero-rest-length springs pull onto one point: r = 0 gives
+    # NaN in LAMMPS tables (and a minimize that never returns), so lmpnet refuses up front.
+    with pytest.raises(lmpnet.NetworkError, match=r"relax to length 0.*class2"):
+        lmpnet.relax(networks["IV"], "quartic", bond_style="table")
+    exact = lmpnet.relax(networks["IV"], "quartic")  # class2 handles r = 0 exactly
+    assert exact.converged and (exact.bond_lengths < 1e-9).sum() > 100
+
+
+def test_harmonic_shape_does_not_depend_on_k(networks):
+    net = networks["I"]
+    base = lmpnet.relax(net, "harmonic")
+    stiff = lmpnet.relax(net.replace(k=7.3), "harmonic")
+    assert np.linalg.norm(base.positions - stiff.positions) <= base.error_bound + stiff.error_bound
+    # ...whereas stiffness disorder changes it (so the comparison above can fail).
+    disordered = lmpnet.relax(networks["II"], "harmonic")
+    assert np.linalg.norm(base.positions - disordered.positions) > 1e3 * base.error_bound
+
+
+def test_stiffness_binning_error_is_bounded(networks):
+    from lmpnet.engines.lammps.datafile import bond_types
+
+    net = networks["II"]
+    springs = Springs.of(net, "harmonic")
+    exact = lmpnet.relax(net, "harmonic", engine="reference")
+    bins = 64
+    types = bond_types(springs, "harmonic", bins)
+    binned = lmpnet.relax(net, "harmonic", stiffness_bins=bins)
+    assert binned.options["n_bond_types"] == types.n_types <= bins
+    # The binned law's exact minimum x~ satisfies |x~ - x*| <= |F~(x*)| / mu~, where F~ is the
+    # binned law's force at the exact minimum x* of the true law (strong convexity).
+    binned_springs = types.springs(net)
+    f = binned_springs.forces(exact.positions)[net.interior]
+    bound = np.linalg.norm(f) / binned_springs.convexity(net.interior) + binned.error_bound
+    error = np.linalg.norm(binned.positions - exact.positions)
+    assert 0 < error <= bound
+    ratio = springs.c2.max() / springs.c2.min()
+    assert types.max_relative_error <= ratio ** (1 / bins) - 1
+
+
+def test_not_converged_is_reported_never_hidden(networks):
+    net = networks["I"]
+    with pytest.raises(lmpnet.ConvergenceError) as caught:
+        lmpnet.relax(net, "harmonic", maxiter=3)
+    result = caught.value.result
+    assert not result.converged and result.force_norm > result.ftol
+    assert result.iterations == 3
+    with pytest.warns(RuntimeWarning, match="did not converge"):
+        result = lmpnet.relax(net, "harmonic", maxiter=3, strict=False)
+    assert not result.converged
+    assert "max iterations" in result.stop_reason
+
+
+def test_lammps_error_becomes_exception_with_message(tmp_path):
+    deck = tmp_path / "bad.lmp"
+    deck.write_text("units lj\nbond_style no_such_style\n")
+    with pytest.raises(lmpnet.LammpsError, match="no_such_style") as caught:
+        run_deck(tmp_path, deck)
+    assert caught.value.log is not None
+    with open(caught.value.log) as log:
+        assert "no_such_style" in log.read()
+
+
+def test_options_are_validated(networks):
+    net = networks["I"]
+    with pytest.raises(lmpnet.ParameterError, match=r"unknown LAMMPS engine option.*min_styl"):
+        lmpnet.relax(net, min_styl="cg")
+    with pytest.raises(lmpnet.ParameterError, match="min_style = 'newton'"):
+        lmpnet.relax(net, min_style="newton")
+    with pytest.raises(lmpnet.ParameterError, match=r"bond_style .*harmonic law.*'class2'"):
+        lmpnet.relax(net, "harmonic", bond_style="class2")
+    with pytest.raises(lmpnet.ParameterError, match="maxiter = 0"):
+        lmpnet.relax(net, maxiter=0)
+    with pytest.raises(lmpnet.ParameterError, match=r"table_max = .* below the longest"):
+        lmpnet.relax(net, "quartic", bond_style="table", table_max=1.0)
+    with pytest.raises(lmpnet.ParameterError, match=r"distinct bond types.*stiffness_bins"):
+        lmpnet.relax(networks["II"], "quartic", bond_style="table")
+
+
+@pytest.mark.parametrize("min_style", ["cg", "hftn", "sd", "fire"])
+def test_min_styles_reach_the_reference(networks, reference, min_style):
+    net = networks["III"]
+    options = {"timestep": 0.1} if min_style == "fire" else {}
+    result = lmpnet.relax(net, "harmonic", min_style=min_style, ftol=1e-8, **options)
+    ref = reference["III", "harmonic"]
+    assert np.linalg.norm(result.positions - ref.positions) <= result.error_bound + ref.error_bound
+
+
+def test_workdir_keeps_files_and_log(networks, tmp_path):
+    result = lmpnet.relax(networks["I"], "quartic", workdir=tmp_path)
+    for name in ("network.data", "relax.lmp", "log.lammps", "relax.atoms", "relax.bonds"):
+        assert (tmp_path / name).exists(), name
+    assert "Minimization stats" in result.log
+    assert result.options["workdir"] == str(tmp_path)
