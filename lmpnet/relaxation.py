@@ -126,7 +126,8 @@ class Relaxed:
             binned = f" (binned stiffness, coefficient error <= {error:.2g})"
         return (
             f"{self.engine}/{self.law}{binned} gamma={self.gamma:g}: {state}, "
-            f"|F|_2={self.force_norm:.3g} (ftol {self.ftol:.3g}), max|f_i|={self.residual:.3g}, E={self.energy:.12g}, "
+            f"|F|_2={self.force_norm:.3g} (ftol {self.ftol:.3g}), "
+            f"max|f_i|={self.residual:.3g}, E={self.energy:.12g}, "
             f"{self.iterations} iterations, {self.evaluations} force evaluations, "
             f"stop: {self.stop_reason}"
         )
