@@ -286,11 +286,21 @@ class Network:
             )
         return graph
 
+    def __reduce__(self):
+        # Pickle (for worker processes) through the validating constructor; proxies become dicts.
+        values = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        values["params"] = dict(self.params)
+        return (_rebuild, (type(self), values))
+
     def __repr__(self) -> str:
         return (
             f"Network(kind={self.kind!r}, seed={self.seed!r}, n_nodes={self.n_nodes}, "
             f"n_edges={self.n_edges}, n_boundary={int(self.boundary.sum())})"
         )
+
+
+def _rebuild(cls, values):
+    return cls(**values)
 
 
 def _check_held(n: int, edges: np.ndarray, boundary: np.ndarray) -> None:

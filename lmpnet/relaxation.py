@@ -14,6 +14,7 @@ the interior force vector must be at most ``ftol`` (LAMMPS's own ``ftol`` criter
 
 from __future__ import annotations
 
+import dataclasses
 import time
 import warnings
 from collections.abc import Mapping
@@ -57,6 +58,9 @@ class Relaxed:
         timings: seconds per stage.
         options: the engine options used.
         log: the text of the LAMMPS log (LAMMPS engine), else None.
+        extras: engine-specific diagnostics. LAMMPS: ``lammps`` (its virial ``pressure`` tensor
+            ``(2, 2)`` and ``box`` ``(Lx, Ly)``) and ``force_vectors`` ``(E, 2)``, the force of each
+            spring on node ``i`` of its edge ``(i, j)`` as LAMMPS computed it.
         simulated: the springs the engine actually minimized when they differ from the law's
             own (LAMMPS with ``stiffness_bins``: binned coefficients), else None. ``residual``,
             ``force_norm``, ``converged`` and ``error_bound`` refer to these springs.
@@ -81,6 +85,7 @@ class Relaxed:
     timings: Mapping[str, float] = field(default_factory=dict)
     options: Mapping[str, Any] = field(default_factory=dict)
     log: str | None = None
+    extras: Mapping[str, Any] = field(default_factory=dict)
     simulated: Springs | None = None
 
     def __post_init__(self) -> None:
@@ -90,6 +95,7 @@ class Relaxed:
             object.__setattr__(self, name, array)
         object.__setattr__(self, "timings", MappingProxyType(dict(self.timings)))
         object.__setattr__(self, "options", MappingProxyType(dict(self.options)))
+        object.__setattr__(self, "extras", MappingProxyType(dict(self.extras)))
 
     @property
     def springs(self) -> Springs:
@@ -132,8 +138,25 @@ class Relaxed:
             f"stop: {self.stop_reason}"
         )
 
+    def __reduce__(self):
+        # Pickle (for worker processes) with the read-only mappings as plain dicts.
+        values = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        for name in ("timings", "options", "extras"):
+            values[name] = _plain(values[name])
+        return (_rebuild, (type(self), values))
+
     def __repr__(self) -> str:
         return f"Relaxed({self.network!r}, {self.summary()})"
+
+
+def _plain(value):
+    if isinstance(value, (MappingProxyType, dict)):
+        return {key: _plain(item) for key, item in value.items()}
+    return value
+
+
+def _rebuild(cls, values):
+    return cls(**values)
 
 
 def interior_force(springs: Springs, network: Network, positions: np.ndarray):

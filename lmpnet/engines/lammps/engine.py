@@ -7,7 +7,7 @@ read back from the dumps the deck writes (``relax.atoms``, ``relax.bonds``) and 
 
 Per-bond stiffness becomes bond types. With ``harmonic`` and ``class2`` the coefficients live in
 the data file and 8485 distinct types cost 0.025 s to read and nothing per iteration; with
-``table`` each type is a table section (reading T sections costs O(T^2); 2000 took 43 s), so
+``table`` each type is a table section (reading T sections costs O(T^2): 223 took 8.7 s), so
 more than :data:`~lmpnet.engines.lammps.tables.MAX_TABLE_TYPES` need ``stiffness_bins`` (M
 log-spaced bins: relative coefficient error ``(c_max/c_min)^(1/M) - 1``, displacement error
 about ``1/M`` l_tri). The quartic law's default is ``class2``, which is exact (relative error
@@ -211,11 +211,13 @@ def write_relax_deck(
     return written
 
 
-def run_deck(folder: str | Path, deck: str | Path) -> tuple[float, str]:
+def run_deck(folder: str | Path, deck: str | Path) -> tuple[dict, str]:
     """Run ``deck`` through the Python module with ``dir`` set to ``folder``.
 
-    Returns the final potential energy (``thermo pe``, not normalized) and the log text. A LAMMPS
-    error becomes a :class:`~lmpnet.errors.LammpsError` with LAMMPS's message and the log path.
+    Returns the last thermo output (``PotEng`` not normalized, the virial pressure components
+    ``c_virial[1]``, ``c_virial[2]``, ``c_virial[4]`` (xx, yy, xy), ``Lx``, ``Ly``) and the log
+    text. A LAMMPS error becomes a :class:`~lmpnet.errors.LammpsError` with LAMMPS's message and
+    the log path.
     """
     folder = Path(folder)
     log = folder / LOG_FILE
@@ -224,12 +226,12 @@ def run_deck(folder: str | Path, deck: str | Path) -> tuple[float, str]:
     )
     try:
         lmp.file(str(deck))
-        energy = float(lmp.get_thermo("pe"))
+        thermo = {name: float(value) for name, value in lmp.last_thermo().items()}
     except Exception as error:
         raise LammpsError(f"LAMMPS failed: {error}", log=str(log)) from error
     finally:
         lmp.close()
-    return energy, log.read_text()
+    return thermo, log.read_text()
 
 
 def _read_outputs(folder: Path, network: Network, written: dict, log: Path) -> tuple[dict, dict]:
@@ -257,9 +259,21 @@ def evaluate(network: Network, springs: Springs, positions: np.ndarray, **option
     with tempfile.TemporaryDirectory(prefix="lmpnet-") as tmp:
         folder = Path(opts.workdir) if opts.workdir is not None else Path(tmp)
         written = write_relax_deck(folder, network, springs, positions, 1.0, opts, minimize=False)
-        energy, _ = run_deck(folder, written["deck"])
+        thermo, _ = run_deck(folder, written["deck"])
         atoms, bonds = _read_outputs(folder, network, written, folder / LOG_FILE)
-    return {"energy": energy, "forces": atoms["forces"], **bonds, "options": written}
+    return {
+        "energy": thermo["PotEng"],
+        "forces": atoms["forces"],
+        **bonds,
+        "lammps": _lammps_extras(thermo),
+        "options": written,
+    }
+
+
+def _lammps_extras(thermo: dict) -> dict:
+    """LAMMPS's own virial pressure tensor and box, for the stress cross-check."""
+    pxx, pyy, pxy = (thermo[f"c_virial[{i}]"] for i in (1, 2, 4))
+    return {"pressure": np.array([[pxx, pxy], [pxy, pyy]]), "box": (thermo["Lx"], thermo["Ly"])}
 
 
 def relax(network: Network, springs: Springs, start: np.ndarray, *, ftol: float, **options) -> dict:
@@ -277,7 +291,7 @@ def relax(network: Network, springs: Springs, start: np.ndarray, *, ftol: float,
     timings["write"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    energy, log_text = run_deck(folder, written["deck"])
+    thermo, log_text = run_deck(folder, written["deck"])
     timings["lammps"] = time.perf_counter() - t
 
     t = time.perf_counter()
@@ -300,8 +314,9 @@ def relax(network: Network, springs: Springs, start: np.ndarray, *, ftol: float,
     return {
         "simulated": types.springs(network) if types.max_relative_error > 0 else None,
         "positions": atoms["positions"],
-        "energy": energy,
+        "energy": thermo["PotEng"],
         "bond_forces": bonds["tensions"],
+        "extras": {"lammps": _lammps_extras(thermo), "force_vectors": bonds["force_vectors"]},
         "iterations": last.iterations,
         "evaluations": last.evaluations,
         "stop_reason": last.stop_reason,

@@ -87,13 +87,14 @@ def read_atoms(path: str | Path, n_nodes: int) -> dict[str, np.ndarray]:
 
 
 def read_bonds(path: str | Path, edges: np.ndarray) -> dict[str, np.ndarray]:
-    """Per-bond rows of ``batom1 batom2 dist dx dy force engpot``, aligned with ``edges``.
+    """Per-bond rows of ``batom1 batom2 dist dx dy force fx fy engpot``, aligned with ``edges``.
 
     Returns ``lengths (E,)``, ``vectors (E, 2)`` as ``x[j] - x[i]`` of edge ``(i, j)``,
-    ``tensions (E,)`` (``-force``: LAMMPS's ``force`` is ``-dE/dr``, negative in tension) and
-    ``energies (E,)``. Raises :class:`LammpsError` if any bond is missing or repeated.
+    ``tensions (E,)`` (``-force``: LAMMPS's ``force`` is ``-dE/dr``, negative in tension),
+    ``force_vectors (E, 2)``, LAMMPS's force of the spring on node ``i``, and ``energies (E,)``.
+    Raises :class:`LammpsError` if any bond is missing or repeated.
     """
-    table = _read_table(Path(path), 9, 7)
+    table = _read_table(Path(path), 9, 9)
     n_nodes = int(edges.max()) + 1
     a = table[:, 0].astype(np.int64) - 1
     b = table[:, 1].astype(np.int64) - 1
@@ -120,5 +121,6 @@ def read_bonds(path: str | Path, edges: np.ndarray) -> dict[str, np.ndarray]:
         "lengths": aligned[:, 2],
         "vectors": aligned[:, 3:5] * sign[:, None],
         "tensions": -aligned[:, 5],
-        "energies": aligned[:, 6],
+        "force_vectors": aligned[:, 6:8] * -sign[:, None],
+        "energies": aligned[:, 8],
     }

@@ -40,8 +40,8 @@ __all__ = [
     "write_tables",
 ]
 
-MAX_TABLE_TYPES = 512
-"""More table sections than this cost minutes to read (the cost grows as T^2): bin instead."""
+MAX_TABLE_TYPES = 256
+"""More table sections than this take too long to read (T^2: 223 took 8.7 s, 405 took 28 s)."""
 
 
 COLLAPSED = 1e-9
@@ -87,7 +87,7 @@ def write_tables(path: str | Path, types: BondTypes, r_max: float, points: int) 
     if types.n_types > MAX_TABLE_TYPES:
         raise ParameterError(
             f"bond_style table with {types.n_types} distinct bond types: one table section per "
-            f"type costs O(T^2) to read (2000 types took 43 s); set stiffness_bins (at most "
+            f"type costs O(T^2) to read (405 types took 28 s); set stiffness_bins (at most "
             f"{MAX_TABLE_TYPES}) or use bond_style class2, which is exact"
         )
     path = Path(path)

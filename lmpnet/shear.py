@@ -1,0 +1,272 @@
+r"""Simple shear, the network's stress, and its shear modulus.
+
+Simple shear of a relaxed network moves every node by ``x += gamma (y - y_c)`` (``y_c`` the
+centre of the cell), holds the boundary at its sheared place and relaxes the interior again
+(:func:`shear`). The stress is the virial of the spring forces over the cell area ``A``:
+
+.. math::
+
+    \sigma = \frac{1}{A} \sum_b t_b \frac{r_b \otimes r_b}{l_b}
+           = \frac{1}{A} \sum_b f_b \otimes r_b
+
+with ``r_b = x_j - x_i``, ``l_b = |r_b|``, ``t_b = de/dl`` the tension (tension positive) and
+``f_b = t_b r_b / l_b`` the force of spring ``b`` on node ``i``. ``A`` is the cell that the
+boundary outlines (:attr:`lmpnet.network.Network.area`), not LAMMPS's shrink-wrapped box, so
+LAMMPS's own virial pressure ``P`` (``compute pressure NULL virial``) relates to it as
+
+.. math:: \sigma = -P \, L_x L_y / A
+
+(:func:`lammps_stress`). The paper's length-weighted average treats each spring as a bar of unit
+cross-section carrying the axial stress ``t_b``, averaged over the bars' volume ``sum_b l_b``:
+``sigma_lw = sum_b l_b t_b n_b n_b^T / sum_b l_b = (A / sum_b l_b) sigma``.
+
+The shear modulus is the central difference ``mu = (sigma_xy(+g) - sigma_xy(-g)) / (2 g)``
+(:func:`shear_modulus`). For the harmonic law with zero rest length the sheared equilibria are
+exactly linear in ``g`` and the stress quadratic, so the central difference is exact for any
+``g``; an affinely sheared equilibrium is again an equilibrium, whence
+``mu = (1/A) sum_b c2_b r_{y,b}^2``. For the quartic law the difference has an ``O(g^2)``
+truncation error, while the solver's error enters as ``delta sigma / g``: the default
+``g = 1e-3`` balances the two at ``ftol = 1e-10`` (truncation ~1e-6 relative, solver term
+bounded by :attr:`ShearModulus.error_bound`, ~1e-6 relative on the paper's networks).
+``mu0 = sqrt(3) k / 4`` is the modulus of a regular triangular lattice of springs stress-free at
+their initial length; zero-rest-length springs give ``sqrt(3) k``, four times ``mu0``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from lmpnet.errors import ParameterError
+from lmpnet.network import Network
+from lmpnet.relaxation import Relaxed, relax
+
+__all__ = [
+    "AVERAGES",
+    "ShearModulus",
+    "StressStrain",
+    "lammps_stress",
+    "shear",
+    "shear_modulus",
+    "stress",
+    "stress_strain",
+]
+
+AVERAGES = ("virial", "length_weighted")
+
+
+def shear(relaxed: Relaxed, gamma: float, *, engine: str | None = None, **options) -> Relaxed:
+    """Shear ``relaxed`` by ``gamma`` more and relax the interior again.
+
+    Args:
+        relaxed: a relaxed (possibly already sheared) state.
+        gamma: the additional simple-shear strain.
+        engine: default: the engine that produced ``relaxed``.
+        **options: :func:`lmpnet.relax` options (``ftol`` defaults to ``relaxed.ftol``).
+
+    Returns:
+        A :class:`~lmpnet.relaxation.Relaxed` with ``gamma = relaxed.gamma + gamma``.
+    """
+    options.setdefault("ftol", relaxed.ftol)
+    result = relax(
+        relaxed.network,
+        relaxed.law,
+        engine or relaxed.engine,
+        positions=relaxed.positions,
+        gamma=gamma,
+        **options,
+    )
+    return dataclasses.replace(result, gamma=relaxed.gamma + gamma)
+
+
+def _tension_over_length(state: Relaxed) -> np.ndarray:
+    l = state.bond_lengths
+    ratio = np.zeros_like(l)
+    np.divide(state.bond_forces, l, out=ratio, where=l > 0)
+    # A spring of length 0 carries no stress; its t/l (c2 + c4 l^2 for lt = 0) is finite.
+    return ratio
+
+
+def stress(state: Relaxed, average: str = "virial") -> np.ndarray:
+    """``(2, 2)`` stress tensor of ``state`` (tension positive), see the module docstring.
+
+    Args:
+        state: a relaxed or sheared state (uses its ``bond_vectors`` and ``bond_forces``).
+        average: ``"virial"`` (over the cell area ``A``) or ``"length_weighted"``.
+    """
+    if average not in AVERAGES:
+        raise ParameterError(f"average = {average!r}; expected one of {', '.join(AVERAGES)}")
+    r = state.bond_vectors
+    sigma = np.einsum("b,bi,bj->ij", _tension_over_length(state), r, r)
+    if average == "virial":
+        return sigma / state.network.area
+    return sigma / state.bond_lengths.sum()
+
+
+def lammps_stress(state: Relaxed) -> np.ndarray:
+    """``(2, 2)`` stress from LAMMPS's own virial pressure: ``-P Lx Ly / A`` (LAMMPS engine)."""
+    if "lammps" not in state.extras:
+        raise ParameterError(f"lammps_stress needs a LAMMPS result; this one is {state.engine!r}")
+    lx, ly = state.extras["lammps"]["box"]
+    return -state.extras["lammps"]["pressure"] * lx * ly / state.network.area
+
+
+def _stress_sensitivity(state: Relaxed) -> float:
+    """``|d sigma_xy / d x_interior|_2`` for zero rest lengths (NaN otherwise).
+
+    With ``t/l = c2 + c4 l^2``, ``d(t/l r_x r_y)/dr = (t/l) (r_y, r_x) + 2 c4 r_x r_y r``.
+    """
+    springs = state.springs
+    if np.any(springs.lt != 0):
+        return float("nan")
+    r = state.bond_vectors
+    g = springs.c2 + springs.c4 * state.bond_lengths**2
+    v = g[:, None] * r[:, ::-1] + (2.0 * springs.c4 * r[:, 0] * r[:, 1])[:, None] * r
+    grad = np.zeros((state.network.n_nodes, 2))
+    np.add.at(grad, state.network.edges[:, 1], v)
+    np.add.at(grad, state.network.edges[:, 0], -v)
+    return float(np.linalg.norm(grad[state.network.interior]) / state.network.area)
+
+
+@dataclass(frozen=True, eq=False)
+class ShearModulus:
+    """A shear modulus from a central difference.
+
+    Attributes:
+        mu: ``d sigma_xy / d gamma`` (force per length, 2D).
+        mu0: ``sqrt(3) k / 4`` with ``k`` the network's mean spring constant.
+        gamma: the strain step ``g`` of the central difference.
+        average: the stress definition (``"virial"`` or ``"length_weighted"``).
+        stress_plus, stress_minus: ``(2, 2)`` stresses at ``+g`` and ``-g``.
+        relaxed: the unsheared relaxed state.
+        sheared: the two sheared states ``(+g, -g)``.
+        error_bound: bound on ``|mu - mu_exact-difference|`` from the solvers' residuals:
+            ``(|dsigma/dx| eps)_+ + (|dsigma/dx| eps)_-`` over ``2 g``, with ``eps`` each state's
+            :attr:`~lmpnet.relaxation.Relaxed.error_bound` (first order; NaN if ``lt != 0``).
+    """
+
+    mu: float
+    mu0: float
+    gamma: float
+    average: str
+    stress_plus: np.ndarray
+    stress_minus: np.ndarray
+    relaxed: Relaxed
+    sheared: tuple[Relaxed, Relaxed]
+    error_bound: float
+
+    @property
+    def ratio(self) -> float:
+        """``mu / mu0``."""
+        return self.mu / self.mu0
+
+    def __repr__(self) -> str:
+        return (
+            f"ShearModulus(mu={self.mu:.10g}, mu/mu0={self.ratio:.6g}, gamma={self.gamma:g}, "
+            f"{self.average}, error <= {self.error_bound:.2g})"
+        )
+
+
+def _relaxed(state, law, engine, options) -> Relaxed:
+    if isinstance(state, Relaxed):
+        return state
+    if isinstance(state, Network):
+        return relax(state, law, engine, **options)
+    raise ParameterError(f"state = {type(state).__name__}; expected a Network or a Relaxed")
+
+
+def shear_modulus(
+    state: Network | Relaxed,
+    law: str = "harmonic",
+    engine: str = "lammps",
+    *,
+    gamma: float = 1e-3,
+    average: str = "virial",
+    **options,
+) -> ShearModulus:
+    """Shear modulus ``mu = (sigma_xy(+gamma) - sigma_xy(-gamma)) / (2 gamma)``.
+
+    Args:
+        state: a network (relaxed first with ``law`` and ``engine``) or a relaxed state (its
+            law and engine are used).
+        law, engine: used when ``state`` is a network.
+        gamma: the strain step (default 1e-3, see the module docstring).
+        average: ``"virial"`` or ``"length_weighted"`` stress.
+        **options: :func:`lmpnet.relax` options, for every relaxation.
+    """
+    if not (np.isfinite(gamma) and gamma > 0):
+        raise ParameterError(f"gamma = {gamma!r}; expected a finite strain step > 0")
+    relaxed = _relaxed(state, law, engine, options)
+    plus = shear(relaxed, gamma, **options)
+    minus = shear(relaxed, -gamma, **options)
+    s_plus, s_minus = stress(plus, average), stress(minus, average)
+    mu = (s_plus[0, 1] - s_minus[0, 1]) / (2.0 * gamma)
+    scale = relaxed.network.area / relaxed.bond_lengths.sum() if average != "virial" else 1.0
+    error = sum(_stress_sensitivity(s) * s.error_bound for s in (plus, minus)) * scale / (2 * gamma)
+    mu0 = np.sqrt(3.0) * float(np.mean(relaxed.network.k)) / 4.0
+    return ShearModulus(
+        mu=float(mu),
+        mu0=mu0,
+        gamma=float(gamma),
+        average=average,
+        stress_plus=s_plus,
+        stress_minus=s_minus,
+        relaxed=relaxed,
+        sheared=(plus, minus),
+        error_bound=float(error),
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class StressStrain:
+    """A quasi-static stress-strain curve.
+
+    Attributes:
+        gammas: ``(n,)`` strains.
+        stresses: ``(n, 2, 2)`` stress tensors.
+        energies: ``(n,)`` total spring energies.
+        states: the ``n`` sheared states.
+    """
+
+    gammas: np.ndarray
+    stresses: np.ndarray
+    energies: np.ndarray
+    states: tuple[Relaxed, ...]
+
+    @property
+    def shear_stress(self) -> np.ndarray:
+        """``(n,)`` ``sigma_xy``."""
+        return self.stresses[:, 0, 1]
+
+
+def stress_strain(
+    state: Network | Relaxed,
+    gammas: Sequence[float],
+    law: str = "quartic",
+    engine: str = "lammps",
+    *,
+    average: str = "virial",
+    **options,
+) -> StressStrain:
+    """Stress against strain, each strain reached from the previous one (continuation).
+
+    ``gammas`` are total strains from the relaxed state, visited in the order given; each
+    state starts from the previous relaxed one, sheared by the difference.
+    """
+    gammas = np.asarray(gammas, dtype=float)
+    if gammas.ndim != 1 or len(gammas) == 0 or not np.isfinite(gammas).all():
+        raise ParameterError(f"gammas = {gammas!r}; expected a non-empty 1D list of finite strains")
+    current = _relaxed(state, law, engine, options)
+    states = []
+    for gamma in gammas:
+        current = shear(current, gamma - current.gamma, **options)
+        states.append(current)
+    return StressStrain(
+        gammas=gammas,
+        stresses=np.array([stress(s, average) for s in states]),
+        energies=np.array([s.energy for s in states]),
+        states=tuple(states),
+    )

@@ -1,0 +1,122 @@
+"""Simple shear, stresses and the shear modulus, on both engines.
+
+Tolerances: moduli from the two engines differ by at most the sum of their solver bounds
+(ShearModulus.error_bound, from each state's force residual) plus the round-off of summing
+~8500 stress terms of O(1) in two orders (1e-12 relative).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import CLASSES, LAWS
+
+import lmpnet
+from lmpnet.shear import lammps_stress, shear, shear_modulus, stress, stress_strain
+
+ROUNDOFF = 1e-12
+
+
+@pytest.mark.parametrize("engine", ["lammps", "reference"])
+def test_regular_lattice_of_zero_rest_springs_has_mu_sqrt3_k(engine):
+    net = lmpnet.make_network("I", seed=0, dl=0.0).replace(k=2.5)
+    modulus = shear_modulus(net, "harmonic", engine)
+    assert modulus.mu == pytest.approx(np.sqrt(3) * 2.5, rel=ROUNDOFF)
+    assert modulus.ratio == pytest.approx(4.0, rel=ROUNDOFF)  # prestress: four times mu0
+
+
+@pytest.mark.parametrize("kind", CLASSES)
+@pytest.mark.parametrize("law", LAWS)
+def test_lammps_and_reference_moduli_agree(networks, kind, law):
+    a = shear_modulus(networks[kind], law, "lammps")
+    b = shear_modulus(networks[kind], law, "reference")
+    assert np.isfinite(a.error_bound) and np.isfinite(b.error_bound)
+    assert abs(a.mu - b.mu) <= a.error_bound + b.error_bound + ROUNDOFF * abs(b.mu)
+    if law == "harmonic":
+        # Affine shear keeps a zero-rest harmonic equilibrium: mu = (1/A) sum c2 r_y^2.
+        r = a.relaxed
+        closed = (r.springs.c2 * r.bond_vectors[:, 1] ** 2).sum() / networks[kind].area
+        assert a.mu == pytest.approx(closed, rel=ROUNDOFF)
+    else:
+        assert a.mu > shear_modulus(a.relaxed.network, "harmonic").mu  # stiffening
+
+
+@pytest.mark.parametrize("law", LAWS)
+def test_sheared_equilibrium_balances_per_bond_forces(networks, law):
+    net = networks["II"]
+    relaxed = lmpnet.relax(net, law)
+    sheared = shear(relaxed, 0.05)
+    assert sheared.gamma == 0.05 and sheared.converged
+    # Boundary held at its sheared place.
+    y_c = 0.5 * (net.cell[1] + net.cell[3])
+    expected = relaxed.positions[net.boundary].copy()
+    expected[:, 0] += 0.05 * (expected[:, 1] - y_c)
+    np.testing.assert_allclose(sheared.positions[net.boundary], expected, rtol=0, atol=1e-12)
+    # Node forces summed from LAMMPS's own per-bond force vectors balance on interior nodes.
+    f_on_i = sheared.extras["force_vectors"]
+    nodes = np.zeros((net.n_nodes, 2))
+    np.add.at(nodes, net.edges[:, 0], f_on_i)
+    np.add.at(nodes, net.edges[:, 1], -f_on_i)
+    balance = np.linalg.norm(nodes[net.interior])
+    assert balance <= sheared.ftol + 1e-12 * np.abs(f_on_i).max() * np.sqrt(net.n_edges)
+    # ...and they are springs.py's forces at LAMMPS's positions.
+    springs = sheared.springs
+    t = springs.bond_tension(sheared.bond_lengths)
+    expected_f = (t / sheared.bond_lengths)[:, None] * sheared.bond_vectors
+    np.testing.assert_allclose(f_on_i, expected_f, rtol=0, atol=1e-12 * np.abs(t).max())
+    np.testing.assert_allclose(sheared.bond_forces, t, rtol=0, atol=1e-12 * np.abs(t).max())
+
+
+def test_stress_is_symmetric_and_matches_lammps_pressure(networks):
+    sheared = shear(lmpnet.relax(networks["III"], "quartic"), 0.02)
+    sigma = stress(sheared)
+    # Non-symmetrized virial from LAMMPS's force vectors: sum f_b (x) r_b / A, with f_b the
+    # force on node i and r_b = x_j - x_i (both point from i to j in tension).
+    f = sheared.extras["force_vectors"]
+    asym = np.einsum("bi,bj->ij", f, sheared.bond_vectors) / networks["III"].area
+    scale = np.abs(sigma).max()
+    assert abs(asym[0, 1] - asym[1, 0]) <= ROUNDOFF * scale
+    np.testing.assert_allclose(asym, sigma, rtol=0, atol=ROUNDOFF * scale)
+    np.testing.assert_allclose(lammps_stress(sheared), sigma, rtol=0, atol=1e-10 * scale)
+
+
+def test_length_weighted_stress_relation(networks):
+    relaxed = lmpnet.relax(networks["I"], "harmonic")
+    total = relaxed.bond_lengths.sum()
+    np.testing.assert_allclose(
+        stress(relaxed, "length_weighted"), stress(relaxed) * networks["I"].area / total, rtol=1e-14
+    )
+    m_v = shear_modulus(relaxed)
+    m_lw = shear_modulus(relaxed, average="length_weighted")
+    assert m_lw.mu == pytest.approx(m_v.mu * networks["I"].area / total, rel=1e-6)
+    with pytest.raises(lmpnet.ParameterError, match="average = 'mean'"):
+        stress(relaxed, "mean")
+
+
+def test_large_shear_keeps_every_atom_and_follows_with_tables(networks):
+    net = lmpnet.make_network("I", seed=3)
+    relaxed = lmpnet.relax(net, "quartic", bond_style="table")
+    big = shear(relaxed, 1.0, bond_style="table")  # table range follows the sheared lengths
+    exact = shear(lmpnet.relax(net, "quartic"), 1.0)
+    assert big.converged and exact.converged
+    assert np.linalg.norm(big.positions - exact.positions) <= big.error_bound + exact.error_bound
+    assert big.options["table_max"] > big.bond_lengths.max()
+
+
+def test_stress_strain_curve_quartic_stiffens(networks):
+    curve = stress_strain(networks["I"], [0.0, 0.05, 0.1, 0.2], "quartic")
+    assert curve.gammas.tolist() == [0.0, 0.05, 0.1, 0.2]
+    assert [s.gamma for s in curve.states] == pytest.approx([0.0, 0.05, 0.1, 0.2])
+    slopes = np.diff(curve.shear_stress) / np.diff(curve.gammas)
+    assert np.all(np.diff(slopes) > 0)  # strain stiffening of zero-rest quartic springs
+    assert np.all(np.diff(curve.energies) > 0)
+
+
+def test_shear_errors(networks):
+    with pytest.raises(lmpnet.ParameterError, match="gamma = 0"):
+        shear_modulus(networks["I"], gamma=0.0)
+    with pytest.raises(lmpnet.ParameterError, match="expected a Network or a Relaxed"):
+        shear_modulus("I")
+    relaxed = lmpnet.relax(networks["I"], engine="reference")
+    with pytest.raises(lmpnet.ParameterError, match="needs a LAMMPS result"):
+        lammps_stress(relaxed)
