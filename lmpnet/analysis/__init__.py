@@ -4,7 +4,9 @@
   pooled over an ensemble;
 - :mod:`lmpnet.analysis.pores`: the bounded faces of a drawn network, crossings split (shapely);
 - :mod:`lmpnet.analysis.fits`: QQ data, goodness of fit and ranking against the normal,
-  lognormal, exponential and uniform laws.
+  lognormal, exponential and uniform laws;
+- :mod:`lmpnet.analysis.lammps_io`: a configuration read from a plain LAMMPS run (data file,
+  dump) through MDAnalysis, for the same measures.
 """
 
 from lmpnet.analysis.fits import (
@@ -21,6 +23,7 @@ from lmpnet.analysis.fits import (
     qq,
     rank,
 )
+from lmpnet.analysis.lammps_io import ATOM_STYLE, read_lammps
 from lmpnet.analysis.measures import (
     MEASURES,
     bond_lengths,
@@ -35,6 +38,7 @@ from lmpnet.analysis.measures import (
 from lmpnet.analysis.pores import Faces, count_crossings, faces
 
 __all__ = [
+    "ATOM_STYLE",
     "CRITERION",
     "LAWS",
     "MEASURES",
@@ -58,5 +62,6 @@ __all__ = [
     "pore_areas",
     "qq",
     "rank",
+    "read_lammps",
     "stretches",
 ]

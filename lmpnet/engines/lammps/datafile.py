@@ -203,8 +203,9 @@ def read_data(path: str | Path) -> dict:
     atoms = atoms[np.argsort(atoms[:, 0])]
     bonds = np.loadtxt(sections["Bonds"], dtype=np.int64, ndmin=2)
     bonds = bonds[np.argsort(bonds[:, 0])]
-    coeffs = np.loadtxt(sections.get("Bond Coeffs", []), ndmin=2)
-    if coeffs.size:
+    coeffs = np.empty((0, 0))
+    if "Bond Coeffs" in sections:  # table styles keep their coefficients in the deck
+        coeffs = np.loadtxt(sections["Bond Coeffs"], ndmin=2)
         coeffs = coeffs[np.argsort(coeffs[:, 0])][:, 1:]
     return {
         "positions": atoms[:, 3:5],

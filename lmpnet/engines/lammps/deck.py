@@ -36,7 +36,7 @@ def _format(name: str, value) -> str:
         if not np.isfinite(value):
             raise ParameterError(f"deck value {name} = {value!r}; expected a finite number")
         return repr(float(value))  # shortest text that reads back to the same double
-    if isinstance(value, str) and _TOKEN.match(value):
+    if isinstance(value, str) and _TOKEN.fullmatch(value):
         return value
     if isinstance(value, tuple) and value:
         return " ".join(_format(name, v) for v in value)

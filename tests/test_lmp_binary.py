@@ -1,0 +1,131 @@
+"""The files lmpnet writes run unchanged with the wheel's standalone ``lmp`` (and under MPI).
+
+Measured facts these tests pin down:
+
+- ``lmp -in relax.lmp`` in a copy of the work folder reproduces the Python driver **bit for
+  bit** (identical dump files, so identical positions and bond tensions): the ``lmp``
+  executable links the same ``liblammps.so.0`` as the Python module (``ldd``), reads the same
+  deck and data file and, on one rank, does the same floating-point operations in the same
+  order.
+- No ``LD_LIBRARY_PATH`` is needed, neither for ``lmp`` (the wheel's entry point is a Python
+  wrapper that puts mpich's ``lib/`` on the loader path of its child) nor for ``mpiexec`` (the
+  hydra launcher does not link ``libmpi``; each rank is again the ``lmp`` wrapper). The
+  environment of these runs is ``os.environ`` with ``LD_LIBRARY_PATH`` removed.
+- ``mpiexec -n 2 lmp`` is not bitwise equal to one rank (forces are summed in another order;
+  2-norm difference ~5e-13 on class I) but it stops at the same iteration. Both results are
+  within ``force_norm / mu`` of the exact minimum (``Relaxed.error_bound``, the energy is
+  mu-strongly convex), so they are within the sum of the two bounds (~1.5e-8) of each other.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+import lmpnet
+from lmpnet.engines.lammps import library
+from lmpnet.engines.lammps.output import read_atoms, read_bonds, read_minimize_stats
+from lmpnet.springs import Springs
+
+CASES = [
+    ("harmonic", {}),
+    ("quartic", {}),  # class2
+    ("quartic", {"bond_style": "table"}),
+]
+IDS = ["harmonic", "quartic-class2", "quartic-table"]
+INPUTS = ("network.data", "relax.lmp", "springs.table")
+OUTPUTS = ("relax.atoms", "relax.bonds")
+
+
+def _environment() -> dict[str, str]:
+    env = dict(os.environ)
+    env.pop("LD_LIBRARY_PATH", None)
+    return env
+
+
+def _run(command: list[str], cwd) -> subprocess.CompletedProcess:
+    done = subprocess.run(
+        command, cwd=cwd, env=_environment(), capture_output=True, text=True, timeout=300
+    )
+    assert done.returncode == 0, f"{command} failed:\n{done.stdout[-3000:]}\n{done.stderr[-3000:]}"
+    return done
+
+
+@pytest.fixture(scope="module")
+def network() -> lmpnet.Network:
+    return lmpnet.make_network("I", seed=3)
+
+
+@pytest.fixture(scope="module", params=CASES, ids=IDS)
+def driven(request, network, tmp_path_factory):
+    """``(law, Relaxed, folder)``: a relaxation by the Python driver, its files kept."""
+    law, options = request.param
+    folder = tmp_path_factory.mktemp("driver")
+    return law, lmpnet.relax(network, law, workdir=folder, **options), folder
+
+
+def _copy_inputs(folder, target):
+    """The work folder copied, without the driver's outputs (so ``lmp`` must write them)."""
+    shutil.copytree(folder, target)
+    for name in (*OUTPUTS, "log.lammps"):
+        (target / name).unlink(missing_ok=True)
+    return target
+
+
+def test_lmp_reproduces_the_driver_bit_for_bit(network, driven, tmp_path):
+    _, relaxed, folder = driven
+    copy = _copy_inputs(folder, tmp_path / "copy")
+    _run([*library.lmp_command(), "-in", "relax.lmp"], cwd=copy)
+    for name in OUTPUTS:
+        assert (copy / name).read_bytes() == (folder / name).read_bytes(), name
+    atoms = read_atoms(copy / "relax.atoms", network.n_nodes)
+    bonds = read_bonds(copy / "relax.bonds", network.edges)
+    np.testing.assert_array_equal(atoms["positions"], relaxed.positions)
+    np.testing.assert_array_equal(bonds["tensions"], relaxed.bond_forces)
+    stats = read_minimize_stats((copy / "log.lammps").read_text())
+    assert stats[-1].iterations == relaxed.iterations
+    assert stats[-1].evaluations == relaxed.evaluations
+
+
+def test_lmp_runs_the_deck_from_another_folder(network, driven, tmp_path):
+    _, relaxed, folder = driven
+    copy = _copy_inputs(folder, tmp_path / "copy")
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    _run([*library.lmp_command(), "-var", "dir", str(copy), "-in", str(copy / "relax.lmp")],
+         cwd=elsewhere)  # fmt: skip
+    for name in OUTPUTS:
+        assert (copy / name).read_bytes() == (folder / name).read_bytes(), name
+        assert not (elsewhere / name).exists()
+    np.testing.assert_array_equal(
+        read_atoms(copy / "relax.atoms", network.n_nodes)["positions"], relaxed.positions
+    )
+
+
+@pytest.mark.mpi
+def test_mpiexec_two_ranks_agree_within_the_error_bounds(network, driven, tmp_path):
+    law, relaxed, folder = driven
+    copy = _copy_inputs(folder, tmp_path / "copy")
+    command = [*library.mpiexec_command(2), *library.lmp_command(), "-in", "relax.lmp"]
+    _run(command, cwd=copy)
+    log = (copy / "log.lammps").read_text()
+    assert "2 by 1 by 1 MPI processor grid" in log  # two ranks really ran
+    x = read_atoms(copy / "relax.atoms", network.n_nodes)["positions"]
+    bonds = read_bonds(copy / "relax.bonds", network.edges)  # raises unless all E bonds once
+    assert len(bonds["tensions"]) == network.n_edges
+    np.testing.assert_array_equal(x[network.boundary], network.positions[network.boundary])
+
+    springs = Springs.of(network, law)
+    force_norm = float(np.linalg.norm(springs.forces(x)[network.interior]))
+    mu = springs.convexity(network.interior)
+    bound = relaxed.error_bound + force_norm / mu
+    assert force_norm <= relaxed.ftol
+    assert np.linalg.norm(x - relaxed.positions) <= bound
+    # The tensions LAMMPS reports under MPI are springs.py's at the MPI positions.
+    expected = springs.bond_tension(network.lengths(x))
+    scale = np.abs(expected).max()
+    np.testing.assert_allclose(bonds["tensions"], expected, rtol=0, atol=1e-12 * scale)
