@@ -6,10 +6,12 @@ import doctest
 
 import pytest
 
+import lmpnet.ensemble
 import lmpnet.generate
 import lmpnet.statistics
+import lmpnet.sweep
 
-MODULES = [lmpnet.generate, lmpnet.statistics]
+MODULES = [lmpnet.ensemble, lmpnet.generate, lmpnet.statistics, lmpnet.sweep]
 
 
 @pytest.mark.parametrize("module", MODULES, ids=lambda m: m.__name__)

@@ -1,0 +1,48 @@
+"""Figure 5: the relaxed bond lengths of each class against the four laws, the best marked.
+
+For each class, the pooled relaxed lengths (harmonic, LAMMPS) against the normal, lognormal,
+exponential and uniform laws fitted by maximum likelihood: one QQ series per law, the best
+(smallest Anderson-Darling excess over its 5 % critical value) starred and drawn on top, every
+law's A², KS D and QQ r in the legend. Where bonds have collapsed to length ~0 (class IV, a
+few in class III) the panel shows the ranking of the other bonds and says how many were left
+out; ``fig5_laws_per_class.md/.json`` has the rankings with and without them.
+
+    python examples/fig5_laws_per_class.py [--quick] [--realizations N] [--out DIR]
+"""
+
+from __future__ import annotations
+
+import _common
+import matplotlib.pyplot as plt
+
+from lmpnet import plot
+from lmpnet.analysis import bond_lengths, pooled
+
+KINDS = ("I", "II", "III", "IV")
+
+
+def main(argv=None) -> None:
+    args = _common.parse(__doc__.splitlines()[0], argv)
+    rankings: dict = {}
+    fig, axes = plt.subplots(2, 2, figsize=(13, 11), layout="constrained")
+    for ax, kind in zip(axes.flat, KINDS, strict=True):
+        sample = pooled(bond_lengths, _common.ensemble(args, kind))
+        ranking = _common.rank_with_collapsed(rankings, _common.LABELS[kind], sample)
+        collapsed = sample.size - ranking.n
+        note = f", {collapsed} collapsed bonds left out" if collapsed else ""
+        plot.law_panel(ax, ranking, unit=" / l_tri",
+                       title=f"class {_common.LABELS[kind]}: n = {ranking.n}{note}")  # fmt: skip
+    fig.suptitle(
+        f"Relaxed bond lengths against four laws ({args.realizations} realizations pooled, "
+        "harmonic, LAMMPS); ★ best by Anderson-Darling"
+    )
+    _common.save(fig, args, "fig5_laws_per_class")
+    _common.write_verdicts(
+        args, "fig5_laws_per_class", "Figure 5: relaxed bond lengths against four laws",
+        rankings, notes=["Measure: relaxed bond length l1 / l_tri, harmonic law."],
+    )  # fmt: skip
+    _common.finish(args)
+
+
+if __name__ == "__main__":
+    main()

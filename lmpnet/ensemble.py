@@ -1,0 +1,181 @@
+"""Ensembles of realizations, in parallel over local cores.
+
+:func:`relax_ensemble` builds ``make_network(kind, seed=s, **params)`` for every seed ``s`` and
+relaxes it with :func:`lmpnet.relax`; :func:`map_tasks` is the general form (one call per
+argument tuple), used also by :mod:`lmpnet.sweep`. Calls run in a
+:class:`concurrent.futures.ProcessPoolExecutor` (``spawn`` start method: a LAMMPS/MPI library
+already loaded in the parent is never forked; the pool is kept for the next ensemble of the same
+size) and come back in the order of the tasks, whatever order they finish in. Each realization
+depends on its seed only, so the same seeds give the same results bit for bit, in one process
+or many.
+
+Limits, for now: results are returned in memory, and only local cores are used.
+"""
+
+from __future__ import annotations
+
+import atexit
+import multiprocessing
+import os
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
+from typing import Any
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from lmpnet.errors import ConvergenceError, ParameterError
+from lmpnet.generate import make_network
+from lmpnet.relaxation import Relaxed, relax
+
+__all__ = ["check_seeds", "map_tasks", "relax_ensemble"]
+
+
+_POOLS: dict[int, ProcessPoolExecutor] = {}
+
+
+def _pool(processes: int) -> ProcessPoolExecutor:
+    """A pool of ``processes`` workers, started once and kept for the next ensembles.
+
+    Starting a ``spawn`` worker costs seconds (a fresh interpreter imports lmpnet, LAMMPS and the
+    calling script), more than relaxing a network: one pool serves every ensemble of a script.
+    """
+    pool = _POOLS.get(processes)
+    if pool is None:
+        context = multiprocessing.get_context("spawn")
+        pool = _POOLS[processes] = ProcessPoolExecutor(processes, mp_context=context)
+    return pool
+
+
+@atexit.register
+def _shutdown_pools() -> None:
+    for pool in _POOLS.values():
+        pool.shutdown(cancel_futures=True)
+    _POOLS.clear()
+
+
+def check_seeds(seeds: Iterable[int]) -> list[int]:
+    """``seeds`` as a list of distinct integers >= 0, or raise saying what is wrong.
+
+    Raises:
+        ParameterError: no seed, a seed that is not an integer >= 0, or a repeated seed.
+    """
+    seeds = list(seeds)
+    if not seeds:
+        raise ParameterError("seeds is empty: an ensemble needs at least one realization")
+    for seed in seeds:
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+            raise ParameterError(f"seed = {seed!r} in seeds; expected integers >= 0")
+    if len(set(seeds)) != len(seeds):
+        raise ParameterError(f"seeds = {seeds} repeat a seed: realizations would be identical")
+    return [int(seed) for seed in seeds]
+
+
+def map_tasks(
+    function: Callable[..., Any],
+    tasks: Iterable[Sequence[Any]],
+    processes: int | None = None,
+    progress: bool = True,
+    desc: str | None = None,
+) -> list[Any]:
+    """``[function(*task) for task in tasks]``, in worker processes, in the order of ``tasks``.
+
+    Args:
+        function: a module-level function (workers import it by name); its arguments and
+            result must pickle.
+        tasks: the argument tuples, one per call.
+        processes: worker processes; default ``os.cpu_count()`` (never more than there are
+            tasks). ``1`` runs every task in this process, without a pool.
+        progress: show a tqdm progress bar (on stderr).
+        desc: the bar's label.
+
+    Returns:
+        The results, in the order of ``tasks`` whatever order they finish in.
+
+    Raises:
+        ParameterError: ``processes`` is not an integer >= 1 (or None).
+        Exception: the first exception a task raised (pending tasks are cancelled).
+    """
+    tasks = [tuple(task) for task in tasks]
+    if processes is None:
+        processes = os.cpu_count() or 1
+    if isinstance(processes, bool) or not isinstance(processes, int) or processes < 1:
+        raise ParameterError(f"processes = {processes!r}; expected an integer >= 1 or None")
+    processes = max(1, min(processes, len(tasks)))
+    results: list[Any] = [None] * len(tasks)
+    with tqdm(total=len(tasks), desc=desc, unit="task", disable=not progress) as bar:
+        if processes == 1:
+            for index, task in enumerate(tasks):
+                results[index] = function(*task)
+                bar.update()
+            return results
+        pool = _pool(processes)
+        futures = {pool.submit(function, *task): index for index, task in enumerate(tasks)}
+        try:
+            for future in as_completed(futures):
+                results[futures[future]] = future.result()
+                bar.update()
+        except BaseException as error:
+            for future in futures:
+                future.cancel()
+            if isinstance(error, BrokenProcessPool):
+                _POOLS.pop(processes, None)  # a dead worker: start afresh next time
+            raise
+    return results
+
+
+def _relax_one(
+    kind: str, seed: int, params: Mapping[str, Any], law: str, engine: str, options: Mapping
+) -> Relaxed:
+    """Build and relax one realization; a :class:`ConvergenceError` names its seed."""
+    network = make_network(kind, seed=seed, **params)
+    try:
+        return relax(network, law, engine, **options)
+    except ConvergenceError as error:
+        raise ConvergenceError(f"seed {seed}: {error}", error.result) from None
+
+
+def relax_ensemble(
+    kind: str,
+    seeds: Iterable[int],
+    law: str = "harmonic",
+    engine: str = "lammps",
+    processes: int | None = None,
+    progress: bool = True,
+    relax_options: Mapping[str, Any] | None = None,
+    **params,
+) -> list[Relaxed]:
+    """Build and relax one network of class ``kind`` per seed.
+
+    Args:
+        kind: the network class, ``"I"``, ``"II"``, ``"III"`` or ``"IV"``.
+        seeds: the seeds of the realizations (distinct integers >= 0).
+        law: the spring law, ``"harmonic"`` or ``"quartic"``.
+        engine: ``"lammps"`` or ``"reference"``.
+        processes: worker processes; default ``os.cpu_count()`` (never more than there are
+            seeds). ``1`` runs every realization in this process, without a pool.
+        progress: show a tqdm progress bar (on stderr).
+        relax_options: keyword arguments of :func:`lmpnet.relax` (``ftol``, ``strict``, engine
+            options such as ``min_style``).
+        **params: the class's generator parameters (see :func:`lmpnet.make_network`).
+
+    Returns:
+        One :class:`~lmpnet.relaxation.Relaxed` per seed, in the order of ``seeds``.
+
+    Raises:
+        ParameterError: no seeds, a repeated seed, ``processes < 1``, or a bad class parameter
+            (checked on the first seed before any worker starts).
+        ConvergenceError: a realization did not converge (with ``strict=True``, the default);
+            the message names the seed and ``result`` holds the state reached.
+
+    Example:
+        >>> runs = relax_ensemble("I", seeds=[0, 1], nx=6, ny=6, processes=1, progress=False)
+        >>> [r.network.seed for r in runs], all(r.converged for r in runs)
+        ([0, 1], True)
+    """
+    seeds = check_seeds(seeds)
+    make_network(kind, seed=seeds[0], **params)  # bad parameters fail here, not in a worker
+    options = dict(relax_options or {})
+    tasks = [(kind, seed, params, law, engine, options) for seed in seeds]
+    return map_tasks(_relax_one, tasks, processes, progress, desc=f"class {kind} {law}")
