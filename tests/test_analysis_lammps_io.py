@@ -18,8 +18,6 @@ import lmpnet
 from lmpnet.analysis import bond_lengths, degrees, pore_areas, read_lammps, stretches
 from lmpnet.engines.lammps.library import lammps_class
 
-pytest.importorskip("MDAnalysis")
-
 
 @pytest.fixture(scope="module")
 def relaxed_runs(networks, tmp_path_factory):

@@ -40,7 +40,7 @@ def _check_info(text: str) -> None:
 
 def _script(*args: str) -> subprocess.CompletedProcess:
     if not SCRIPT.exists():
-        pytest.skip(f"the lmpnet script is not installed beside {sys.executable}")
+        pytest.fail(f"the lmpnet script is not installed beside {sys.executable}")
     env = dict(os.environ)
     env.pop("LD_LIBRARY_PATH", None)
     return subprocess.run(

@@ -189,7 +189,8 @@ def test_unknown_style_is_refused(networks):
 
 @pytest.mark.parametrize("kind", CLASSES)
 def test_mdanalysis_reads_the_data_file_with_its_bonds(networks, tmp_path, kind):
-    mda = pytest.importorskip("MDAnalysis")
+    import MDAnalysis as mda
+
     net = networks[kind]
     x = _awkward_positions(net)
     types = bond_types(Springs.of(net, "harmonic"), "harmonic")

@@ -250,7 +250,8 @@ def test_class_iv_structure(class_iv_ensemble):
 
 
 def test_class_iv_is_connected(class_iv_ensemble):
-    nx = pytest.importorskip("networkx")
+    import networkx as nx
+
     assert nx.is_connected(class_iv_ensemble[0].to_networkx())
 
 

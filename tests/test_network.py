@@ -475,7 +475,8 @@ def test_check_positions():
 
 
 def test_to_networkx():
-    nx = pytest.importorskip("networkx")
+    import networkx as nx
+
     x = np.vstack([POSITIONS, [2.0, 2.0]])  # plus an isolated boundary node
     net = wheel(
         positions=x,

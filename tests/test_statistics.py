@@ -123,7 +123,6 @@ def test_class_i_statistics_match_the_paper():
 
 
 def test_with_the_reference_engine():
-    pytest.importorskip("lmpnet.engines.reference")
     from lmpnet import relax
 
     net = chain()

@@ -1,0 +1,665 @@
+"""Running a scene: its realizations in parallel into a results store, then its ensemble stages.
+
+:func:`run_scene` is what ``lmpnet run`` does::
+
+    from lmpnet.run import run_scene
+    from lmpnet.scene import load_scene
+
+    report = run_scene(load_scene("quick"), "quick.h5")   # every core; resumes what is there
+    print(report.text())
+
+1. The :class:`~lmpnet.store.Store` at ``store_path`` is created with the scene's text and the
+   run's provenance (versions, host, seeds, stages), or opened to resume: a store of another
+   scene text is refused, and the realizations it already holds (:meth:`Store.done`) are
+   skipped. Failures are not done: a resumed run computes them again.
+2. Each missing seed runs :func:`lmpnet.scene.run_realization` in a worker: a local
+   :class:`~concurrent.futures.ProcessPoolExecutor` (``spawn``; ``processes`` workers, default
+   every core; ``processes=1`` runs in this process), or a Dask ``distributed`` cluster
+   (``scheduler``). Workers get the scene's text and a seed and return plain arrays; the
+   realization is committed by this process as soon as it comes back (atomically, by the
+   store), so a run killed at any moment keeps every realization that had come back, and
+   loses at most those still running. Any exception in a realization is committed as its
+   failure (message, type, traceback) and the others go on; a worker process that dies (a
+   crash in LAMMPS) breaks the pool, and the realizations that were in it are run again alone,
+   so that only the one that kills its worker is recorded as failed.
+3. The ensemble stages (:func:`summarize`) run on the realizations read back from the store,
+   all of them, old and new, and are written to the store's ``/summary``; then
+   :meth:`Store.consolidate` writes the single run file.
+
+Every realization depends on its seed only (and LAMMPS runs on one rank in its worker), so the
+same seeds give the same results bit for bit in one process, in a pool or on a cluster, in any
+order, resumed or not. A tqdm bar on stderr counts the realizations (those skipped included).
+
+Dask (``pip install 'lmpnet[dask]'``): ``scheduler`` is the address of a running scheduler
+(``"tcp://127.0.0.1:8786"``) or a ``distributed.Client``. The workers need lmpnet installed;
+the results come back to this process, which alone writes the store, so the workers need no
+access to its filesystem.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+import traceback
+from collections import deque
+from collections.abc import Iterator, Mapping, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, wait
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from lmpnet import analysis
+from lmpnet import statistics as stats
+
+# The spawn pools are lmpnet.ensemble's, one per size and process: starting one costs seconds
+# (a fresh interpreter imports lmpnet and LAMMPS), and a script or a test suite runs many runs.
+from lmpnet.ensemble import _POOLS, _pool
+from lmpnet.errors import ConvergenceError, ParameterError
+from lmpnet.records import mapping_to_record, summary_to_mapping
+from lmpnet.scene import Plan, Scene, load_scene, plan, run_realization
+from lmpnet.store import Store, realization_key
+
+__all__ = ["RunReport", "draw_figures", "read_results", "run_scene", "summarize", "write_decks"]
+
+_plan_of = plan  # summarize's argument is called plan
+
+
+# -- the ensemble stages -------------------------------------------------------------------------
+
+
+def _std(values: np.ndarray) -> float:
+    return float(values.std(ddof=1)) if len(values) > 1 else math.nan
+
+
+def summarize(scene: Scene, plan: Plan | None, results: Sequence[Mapping]) -> dict[str, Any]:
+    """Run the ensemble stages of ``plan`` but ``figures`` on :func:`run_realization` results.
+
+    ``results`` may also be realizations read back from a store (:func:`read_results`).
+
+    Returns:
+        ``{"stages_run", "pool", "rank", "statistics_table"}`` for the stages in the plan:
+        ``pool[measure][sample]`` the concatenated samples (``relaxed``, ``initial``,
+        ``degrees``) and ``pool["modulus"]`` (``mu``, ``ratio`` per realization, ``mean``,
+        ``std``) and ``pool["stress_strain"]`` (``gammas``, ``shear_stress`` one row per
+        realization); ``rank[measure][sample]`` a :class:`~lmpnet.analysis.Ranking`;
+        ``statistics_table`` the ensemble ``row`` and its markdown ``table``. Standard
+        deviations have ``ddof = 1`` (NaN for one realization), as in
+        :func:`lmpnet.statistics.ensemble_statistics`.
+    """
+    plan_ = _plan_of(scene) if plan is None else plan
+    if not results:
+        raise ParameterError("results is empty: an ensemble needs at least one realization")
+    out: dict[str, Any] = {}
+    stages = plan_.ensemble_stages
+    if "pool" in stages:
+        pool = {m: {key: np.concatenate([r[m][key] for r in results])
+                    for key in results[0][m] if key != "histogram"}
+                for m in ("lengths", "stretches", "pores", "degrees")
+                if m in results[0]}  # fmt: skip
+        if "shear_modulus" in results[0]:
+            mu = np.array([r["shear_modulus"]["mu"] for r in results])
+            ratio = np.array([r["shear_modulus"]["ratio"] for r in results])
+            pool["modulus"] = {"mu": mu, "ratio": ratio, "mean": float(mu.mean()), "std": _std(mu)}
+        if "stress_strain" in results[0]:
+            curves = np.stack([r["stress_strain"]["shear_stress"] for r in results])
+            pool["stress_strain"] = {"gammas": scene.shear.gammas, "shear_stress": curves}
+        out["pool"] = pool
+    if "rank" in stages:
+        out["rank"] = {m: {key: analysis.rank(sample) for key, sample in out["pool"][m].items()}
+                       for m in ("lengths", "stretches", "pores") if m in out["pool"]}  # fmt: skip
+    if "statistics_table" in stages:
+        # statistics.ensemble_statistics's mean and std, from the rows the realizations kept.
+        rows = [r["statistics"] for r in results]
+        row: dict[str, Any] = {"n_realizations": len(rows)}
+        for key in stats.SCALARS:
+            values = np.array([r[key] for r in rows], dtype=float)
+            row[key], row[key + "_std"] = float(values.mean()), _std(values)
+        label = scene.network.kind + (f" ({scene.name})" if scene.name else "")
+        out["statistics_table"] = {"row": row, "table": stats.statistics_table({label: row})}
+    out["stages_run"] = tuple(s for s in stages if s in out)
+    return out
+
+
+# -- the report ----------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class RunReport:
+    """What :func:`run_scene` did.
+
+    Attributes:
+        path: the store's run file.
+        scene: the scene's name (None for a scene given as text).
+        seeds: every seed of the scene.
+        computed: keys of the realizations this run computed and committed, in seed order.
+        skipped: keys already in the store, not computed again.
+        failed: ``{key: error message}`` of the realizations that failed in this run.
+        timings: ``{key: seconds}`` each computed or failed realization took in its worker.
+        stage_timings: wall seconds of ``realizations`` (all of them, in parallel), ``summary``
+            (reading back and the ensemble stages), ``consolidate``, and ``total``.
+        runner: where the realizations ran (``"this process"``, ``"2 processes"``,
+            ``"dask tcp://..."``).
+        summary: :func:`summarize`'s result over every realization in the store, or None (no
+            realization succeeded, or the summary failed: ``summary_error``).
+        summary_error: why the ensemble stages failed, else None.
+    """
+
+    path: Path
+    scene: str | None
+    seeds: tuple[int, ...]
+    computed: tuple[str, ...]
+    skipped: tuple[str, ...]
+    failed: Mapping[str, str]
+    timings: Mapping[str, float]
+    stage_timings: Mapping[str, float]
+    runner: str
+    summary: Mapping[str, Any] | None = field(default=None, repr=False)
+    summary_error: str | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("failed", "timings", "stage_timings"):
+            object.__setattr__(self, name, MappingProxyType(dict(getattr(self, name))))
+
+    @property
+    def ok(self) -> bool:
+        """No realization failed and the summary was written."""
+        return not self.failed and self.summary_error is None
+
+    def text(self) -> str:
+        """The report as lines for a terminal: counts, failures, timings and the summary."""
+        t = self.stage_timings
+        lines = [
+            f"store     {self.path}",
+            f"scene     {self.scene or '(text)'}: {len(self.seeds)} realization(s), "
+            f"seeds {self.seeds[0]}..{self.seeds[-1]}",
+            f"ran on    {self.runner}",
+            f"computed  {len(self.computed)}: {' '.join(self.computed) or '-'}",
+            f"skipped   {len(self.skipped)} (already in the store)",
+            f"failed    {len(self.failed)}",
+        ]
+        lines += [f"  {key}: {message.splitlines()[0]}" for key, message in self.failed.items()]
+        if self.timings:
+            seconds = np.array(list(self.timings.values()))
+            lines.append(f"time      {t['total']:.1f} s total, {t['realizations']:.1f} s for the "
+                         f"realizations ({seconds.mean():.2f} s each on average, "
+                         f"max {seconds.max():.2f} s)")  # fmt: skip
+        else:
+            lines.append(f"time      {t['total']:.1f} s total")
+        if self.summary_error:
+            lines.append(f"summary   FAILED: {self.summary_error}")
+        elif self.summary is not None:
+            lines.append(f"summary   {', '.join(self.summary['stages_run']) or '-'} (in /summary)")
+            lines += _summary_lines(self.summary)
+        return "\n".join(lines)
+
+
+def _summary_lines(summary: Mapping[str, Any]) -> list[str]:
+    lines = []
+    modulus = summary.get("pool", {}).get("modulus")
+    if modulus is not None:
+        lines.append(f"  modulus mu = {modulus['mean']:.6g} +- {modulus['std']:.3g} (std), "
+                     f"mu/mu0 = {np.mean(modulus['ratio']):.6g}")  # fmt: skip
+    for measure, samples in summary.get("rank", {}).items():
+        for sample, ranking in samples.items():
+            lines.append(f"  {measure} ({sample}): best law {ranking.best} (order "
+                         f"{', '.join(ranking.laws)}; n = {ranking.n})")  # fmt: skip
+    if "statistics_table" in summary:
+        lines += ["", summary["statistics_table"]["table"]]
+    return lines
+
+
+# -- the realizations, in workers ----------------------------------------------------------------
+
+_SCENES: dict[str, Scene] = {}
+
+
+def _scene_of(text: str) -> Scene:
+    """The scene of ``text``, loaded once per worker process."""
+    if text not in _SCENES:
+        _SCENES[text] = load_scene(text)
+    return _SCENES[text]
+
+
+def _realize(text: str, seed: int) -> tuple[str, dict[str, Any], float]:
+    """One realization in a worker: ``("ok", result, seconds)`` or ``("failed", error, seconds)``.
+
+    Errors come back as plain text (message, type, traceback), which always pickles, and the
+    state a non-converged relaxation reached as ``reached`` (positions, residual).
+    """
+    t = time.perf_counter()
+    try:
+        scene = _scene_of(text)
+        return "ok", run_realization(scene, plan(scene), seed), time.perf_counter() - t
+    except Exception as error:
+        info: dict[str, Any] = {
+            "error": str(error),
+            "error_type": type(error).__qualname__,
+            "traceback": "".join(traceback.format_exception(error)),
+        }
+        result = getattr(error, "result", None) if isinstance(error, ConvergenceError) else None
+        if result is not None:
+            info["reached"] = {"positions": result.positions, "residual": result.residual,
+                               "force_norm": result.force_norm}  # fmt: skip
+        return "failed", info, time.perf_counter() - t
+
+
+def _in_process(text: str, seeds: Sequence[int]) -> Iterator[tuple[int, tuple]]:
+    for seed in seeds:
+        yield seed, _realize(text, seed)
+
+
+def _in_pool(
+    text: str, seeds: Sequence[int], processes: int, task=_realize
+) -> Iterator[tuple[int, tuple]]:
+    """``(seed, outcome)`` of ``task(text, seed)`` as they finish, in a pool of ``processes``.
+
+    At most ``processes + 1`` realizations are in the pool at once (one queued per worker
+    keeps them busy while this process writes). A worker that dies (a crash in LAMMPS) breaks
+    the pool and every realization in it; those are run again alone, one at a time, in a fresh
+    pool, so the one that dies alone is the culprit and is reported failed, and the others
+    complete. ``task`` is a module-level function (workers import it by name).
+    """
+    queue, suspects = deque(seeds), deque()
+    running: dict[Future, int] = {}
+    pool, alone, broken = None, False, False
+    try:
+        while queue or suspects or running:
+            if not running:
+                if broken or pool is None:
+                    pool, broken = _pool(processes), False
+                alone = bool(suspects)
+                if alone:
+                    seed = suspects.popleft()
+                    running[pool.submit(task, text, seed)] = seed
+            while not (alone or broken) and queue and len(running) <= processes:
+                seed = queue.popleft()
+                running[pool.submit(task, text, seed)] = seed
+            finished, _ = wait(running, return_when=FIRST_COMPLETED)
+            outcomes = []
+            for future in finished:
+                seed = running.pop(future)
+                try:
+                    outcomes.append((seed, future.result()))
+                except BrokenProcessPool as error:
+                    if alone:
+                        outcomes.append((seed, ("failed", _worker_died(error), math.nan)))
+                    else:
+                        suspects.append(seed)
+                    if not broken:
+                        broken = True
+                        _POOLS.pop(processes, None)
+                        pool.shutdown(wait=False, cancel_futures=True)
+            yield from outcomes
+    finally:
+        for future in running:
+            future.cancel()  # on an interrupt or an error here: start no more
+
+
+def _worker_died(error: BaseException) -> dict[str, str]:
+    return {
+        "error": f"the worker process died running this realization alone: {error}",
+        "error_type": type(error).__qualname__,
+        "traceback": "".join(traceback.format_exception(error)),
+    }
+
+
+def _on_dask(text: str, seeds: Sequence[int], scheduler) -> Iterator[tuple[int, tuple]]:
+    try:
+        import distributed
+    except ImportError as error:
+        raise ImportError(
+            f"scheduler = {scheduler!r} needs Dask's distributed ({error}): "
+            "pip install 'lmpnet[dask]'"
+        ) from error
+    own = not isinstance(scheduler, distributed.Client)
+    client = distributed.Client(scheduler) if own else scheduler
+    try:
+        futures = {client.submit(_realize, text, seed, pure=False): seed for seed in seeds}
+        try:
+            for future in distributed.as_completed(futures):
+                seed = futures[future]
+                try:
+                    yield seed, future.result()
+                except Exception as error:  # e.g. KilledWorker: its workers kept dying
+                    info = {"error": f"on the Dask cluster: {error}",
+                            "error_type": type(error).__qualname__,
+                            "traceback": "".join(traceback.format_exception(error))}  # fmt: skip
+                    yield seed, ("failed", info, math.nan)
+        finally:
+            client.cancel(list(futures))
+    finally:
+        if own:
+            client.close()
+
+
+def _runner(scheduler, processes: int) -> str:
+    if scheduler is not None:
+        address = getattr(scheduler, "scheduler", None)
+        return f"dask {getattr(address, 'address', None) or scheduler}"
+    return "this process" if processes == 1 else f"{processes} processes"
+
+
+# -- the run -------------------------------------------------------------------------------------
+
+
+def _provenance(scene: Scene, plan_: Plan) -> dict[str, Any]:
+    return {
+        "scene_name": scene.name,
+        "seeds": list(scene.seeds),
+        "stages": list(plan_.stages),
+        "effects": list(scene.effects),
+        "relax_options": dict(plan_.relax_options),
+    }
+
+
+def _check_processes(processes) -> int:
+    if processes is None:
+        return os.cpu_count() or 1
+    if isinstance(processes, bool) or not isinstance(processes, int) or processes < 1:
+        raise ParameterError(f"processes = {processes!r}; expected an integer >= 1 or None")
+    return processes
+
+
+def read_results(store: Store, keys: Sequence[str] | None = None) -> list[dict[str, Any]]:
+    """The realizations of ``store`` as :func:`~lmpnet.scene.run_realization` dicts, by key.
+
+    Args:
+        store: the store.
+        keys: which ones (default: every committed realization, sorted, i.e. by seed).
+
+    The dicts are those the realizations returned, read back: arrays bit for bit, tuples as
+    lists, integer mapping keys (a degree histogram) as text.
+    """
+    keys = store.realizations() if keys is None else keys
+    return [store.read_realization(key).mapping() for key in keys]
+
+
+def run_scene(
+    scene: Scene,
+    store_path: str | os.PathLike,
+    processes: int | None = None,
+    scheduler=None,
+    progress: bool = True,
+    resume: bool = True,
+) -> RunReport:
+    """Run every realization of ``scene`` into the store at ``store_path``, then its summary.
+
+    Args:
+        scene: the scene (:func:`lmpnet.scene.load_scene`).
+        store_path: the run file, e.g. ``"quick.h5"`` (its parts go to ``quick.h5.d``).
+        processes: local worker processes; default every core (never more than there are
+            realizations to compute); ``1`` runs them in this process, one after another.
+            Ignored with ``scheduler``.
+        scheduler: a Dask scheduler address (``"tcp://host:8786"``) or a
+            ``distributed.Client``: run the realizations on that cluster instead.
+        progress: show a progress bar (stderr).
+        resume: skip the realizations already in the store (default). ``False`` computes
+            every realization again, each replacing its stored one when it is committed.
+
+    Returns:
+        A :class:`RunReport`; its ``failed`` realizations are in the store as failures.
+
+    Raises:
+        ParameterError: a bad ``processes``.
+        ValueError: the store holds another scene's run.
+        ImportError: ``scheduler`` given without Dask's ``distributed``.
+    """
+    t0 = time.perf_counter()
+    processes = _check_processes(processes)
+    plan_ = plan(scene)
+    text = scene.source or scene.to_toml()
+    store = Store.create(store_path, text, _provenance(scene, plan_), exist_ok=True)
+    keys = {seed: realization_key(seed) for seed in scene.seeds}
+    done = store.done() if resume else set()
+    skipped = tuple(keys[s] for s in scene.seeds if keys[s] in done)
+    missing = [s for s in scene.seeds if keys[s] not in done]
+    processes = max(1, min(processes, len(missing)))
+    if scheduler is not None:
+        outcomes = _on_dask(text, missing, scheduler)
+    elif processes == 1:
+        outcomes = _in_process(text, missing)
+    else:
+        outcomes = _in_pool(text, missing, processes)
+
+    computed, failed, timings = set(), {}, {}
+    bar = tqdm(total=len(keys), initial=len(skipped), desc=scene.name or "scene",
+               unit="realization", disable=not progress)  # fmt: skip
+    try:
+        for seed, (status, value, seconds) in outcomes:
+            key = keys[seed]
+            timings[key] = seconds
+            if status == "ok":
+                arrays, attrs = mapping_to_record(value)
+                store.write_realization(key, arrays, {**attrs, "seconds": seconds})
+                computed.add(key)
+            else:
+                reached = value.pop("reached", {})
+                arrays = {f"reached/{name}": v for name, v in reached.items()
+                          if isinstance(v, np.ndarray)}  # fmt: skip
+                attrs = {"seed": seed, "seconds": seconds}
+                attrs.update({f"reached/{name}": v for name, v in reached.items()
+                              if not isinstance(v, np.ndarray)})  # fmt: skip
+                store.write_failure(key, value, attrs, arrays)
+                failed[key] = value["error"]
+            bar.update()
+            bar.set_postfix(failed=len(failed), refresh=False)
+    finally:
+        bar.close()
+        outcomes.close()
+    t1 = time.perf_counter()
+
+    summary, summary_error = None, None
+    ok_keys = [keys[s] for s in scene.seeds if keys[s] in store.done()]
+    if ok_keys:
+        try:
+            summary = summarize(scene, plan_, read_results(store, ok_keys))
+            arrays, attrs = mapping_to_record(summary_to_mapping(summary))
+            store.write_summary(arrays, {**attrs, "realizations": ok_keys})
+        except Exception as error:
+            summary, summary_error = None, f"{type(error).__name__}: {error}"
+    t2 = time.perf_counter()
+    store.consolidate()
+    t3 = time.perf_counter()
+    order = [keys[s] for s in scene.seeds]
+    steps = {"realizations": t1 - t0, "summary": t2 - t1, "consolidate": t3 - t2, "total": t3 - t0}
+    return RunReport(
+        path=store.path,
+        scene=scene.name,
+        seeds=scene.seeds,
+        computed=tuple(k for k in order if k in computed),
+        skipped=skipped,
+        failed={k: failed[k] for k in order if k in failed},
+        timings={k: timings[k] for k in order if k in timings},
+        stage_timings=steps,
+        runner=_runner(scheduler, processes),
+        summary=summary,
+        summary_error=summary_error,
+    )
+
+
+# -- what a person runs or looks at: decks and figures -------------------------------------------
+
+
+def write_decks(
+    scene: Scene, folder: str | os.PathLike, seeds: Sequence[int] | None = None
+) -> list[Path]:
+    """Write the LAMMPS input of each realization's relaxation, to run by hand.
+
+    For each seed, ``folder/seed_XXXXX/`` gets ``network.data``, ``springs.table`` (table bond
+    styles only) and ``relax.lmp``, written by
+    :func:`lmpnet.engines.lammps.write_relax_deck` exactly as the LAMMPS engine writes them, so
+    ``lmp -in relax.lmp`` (or ``mpiexec -n P lmp -in relax.lmp``) run in that folder relaxes the
+    realization as :func:`run_scene` does (bit for bit on one rank, when LAMMPS converges at its
+    first attempt: the engine's recovery attempts from a stalled minimization are not in the
+    deck) and writes the dumps
+    ``relax.atoms`` (``id type x y fx fy``) and ``relax.bonds`` (per bond: atom IDs, length,
+    ``dx dy``, force, ``fx fy``, energy), which :func:`lmpnet.analysis.read_lammps` reads with
+    MDAnalysis. ``folder/scene.toml`` keeps the scene. A scene of the reference engine gets the
+    default :class:`~lmpnet.engines.lammps.LammpsOptions`.
+
+    Args:
+        scene: the scene.
+        folder: where to write (made if needed).
+        seeds: which realizations (default: every seed of the scene).
+
+    Returns:
+        The folders written, in the order of ``seeds``.
+
+    Raises:
+        ParameterError: a seed whose network cannot be built (an unreachable deletion
+            fraction), or that a table bond style refuses (``NetworkError``, a ``ValueError``).
+    """
+    from dataclasses import fields, replace
+
+    from lmpnet.engines.lammps import LammpsOptions, write_relax_deck
+    from lmpnet.scene import build_network
+    from lmpnet.springs import Springs
+
+    options = scene.engine.lammps or LammpsOptions()
+    if "per_bond" in {f.name for f in fields(LammpsOptions)}:
+        options = replace(options, per_bond=True)  # a deck run by hand writes every dump
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "scene.toml").write_text(scene.source or scene.to_toml())
+    written = []
+    for seed in scene.seeds if seeds is None else seeds:
+        network = build_network(scene, seed)
+        springs = Springs.of(network, scene.law.name)
+        target = folder / realization_key(seed)
+        write_relax_deck(target, network, springs, network.positions, scene.engine.ftol, options)
+        written.append(target)
+    return written
+
+
+def _sample(results, measure: str, sample: str):
+    if results and measure in results[0] and sample in results[0][measure]:
+        return np.concatenate([r[measure][sample] for r in results])
+    return None
+
+
+def draw_figures(store: Store | str | os.PathLike, folder: str | os.PathLike) -> list[Path]:
+    """Draw the figures of a store's realizations as PNG files (:mod:`lmpnet.plot`).
+
+    What the store holds decides what is drawn, each from the stored arrays only:
+
+    - ``network.png``: the first realization, relaxed, edges coloured by stretch ``l1 / l0``
+      (the initial network if nothing was relaxed);
+    - ``lengths.png``, ``stretches.png``: pooled histograms of the bond lengths (relaxed, and
+      initial) and of the stretches, computed from the stored positions;
+    - ``qq_lengths.png``: the pooled relaxed lengths against the four laws, the best marked;
+    - ``pores.png``, ``qq_pores.png``: pore areas, if measured;
+    - ``degrees.png``: node degrees (from the stored networks);
+    - ``modulus.png``: ``mu / mu0`` per realization, if measured; ``stress_strain.png``: the
+      curves, if measured.
+
+    Args:
+        store: a :class:`~lmpnet.store.Store` or its path.
+        folder: where the PNGs go (made if needed).
+
+    Returns:
+        The files written.
+
+    Raises:
+        ParameterError: the store holds no successful realization.
+    """
+    from matplotlib.figure import Figure
+
+    from lmpnet import plot
+    from lmpnet.records import stage_network
+
+    store = store if isinstance(store, Store) else Store(store)
+    results = read_results(store)
+    if not results:
+        raise ParameterError(f"the store at {store.path} holds no successful realization")
+    name = store.provenance.get("scene_name") or store.path.stem
+    kind = results[0]["generate"]["kind"]
+    title = f"{name}: class {kind}, {len(results)} realization(s)"
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    written = []
+
+    def save(fig, filename):
+        fig.savefig(folder / filename, dpi=150, bbox_inches="tight")
+        written.append(folder / filename)
+
+    def axes(title_=title, size=(6.4, 4.8)):
+        fig = Figure(figsize=size)
+        ax = fig.subplots()
+        ax.set_title(title_, fontsize="medium")
+        return fig, ax
+
+    networks = [stage_network(r["generate"]) for r in results]
+    relaxed = all("relax" in r for r in results)
+    positions = [r["relax"]["positions"] for r in results] if relaxed else None
+    first = f"{name}: class {kind}, seed {results[0]['seed']}"
+
+    fig, ax = axes(first + (", relaxed" if relaxed else ", initial"), size=(7.5, 7.5))
+    if relaxed:
+        net, x = networks[0], positions[0]
+        stretch = analysis.stretches(net, x) if np.all(net.l0 > 0) else None
+        plot.network(ax, net, x, color_by=stretch, colorbar="stretch l1 / l0")
+    else:
+        plot.network(ax, networks[0])
+    save(fig, "network.png")
+
+    initial = np.concatenate([analysis.bond_lengths(n) for n in networks])
+    lengths = {"initial": initial}
+    if relaxed:
+        pairs = list(zip(networks, positions, strict=True))
+        lengths = {"relaxed": np.concatenate([analysis.bond_lengths(n, x) for n, x in pairs]),
+                   "initial": initial}  # fmt: skip
+    fig, ax = axes()
+    plot.histogram(ax, lengths, xlabel="bond length / l_tri")
+    save(fig, "lengths.png")
+    if relaxed and all(np.all(n.l0 > 0) for n in networks):
+        fig, ax = axes()
+        plot.histogram(ax, np.concatenate([analysis.stretches(n, x) for n, x in pairs]),
+                       xlabel="stretch l1 / l0")  # fmt: skip
+        save(fig, "stretches.png")
+    if relaxed and lengths["relaxed"].size >= analysis.MIN_SAMPLE:
+        fig, ax = axes(size=(6.4, 6.4))
+        plot.law_panel(ax, lengths["relaxed"], unit=" / l_tri", title=title + ": relaxed lengths")
+        save(fig, "qq_lengths.png")
+
+    pores = {s: _sample(results, "pores", s) for s in ("relaxed", "initial")}
+    pores = {s: v for s, v in pores.items() if v is not None}
+    if pores:
+        fig, ax = axes()
+        plot.pore_distribution(ax, pores)
+        save(fig, "pores.png")
+        if "relaxed" in pores and pores["relaxed"].size >= analysis.MIN_SAMPLE:
+            fig, ax = axes(size=(6.4, 6.4))
+            plot.law_panel(ax, pores["relaxed"], log=True, unit=" / A0",
+                           title=title + ": relaxed pore areas")  # fmt: skip
+            save(fig, "qq_pores.png")
+
+    fig, ax = axes()
+    plot.degree_distribution(ax, np.concatenate([analysis.degrees(n) for n in networks]))
+    save(fig, "degrees.png")
+
+    if "shear_modulus" in results[0]:
+        seeds = [r["seed"] for r in results]
+        ratio = np.array([r["shear_modulus"]["ratio"] for r in results])
+        fig, ax = axes()
+        ax.plot(seeds, ratio, "o", label="realization")
+        ax.axhline(ratio.mean(), color="k", lw=0.8, ls="--", label=f"mean {ratio.mean():.4g}")
+        ax.set_xlabel("seed")
+        ax.set_ylabel("shear modulus mu / mu0")
+        ax.legend(frameon=False)
+        save(fig, "modulus.png")
+    if "stress_strain" in results[0]:
+        fig, ax = axes()
+        for r in results:
+            ax.plot(r["stress_strain"]["gammas"], r["stress_strain"]["shear_stress"], "o-", ms=3,
+                    label=f"seed {r['seed']}")  # fmt: skip
+        ax.set_xlabel("shear strain gamma")
+        ax.set_ylabel("shear stress sigma_xy")
+        ax.legend(frameon=False, fontsize="small")
+        save(fig, "stress_strain.png")
+    return written

@@ -1,0 +1,789 @@
+"""Scenes: one study in a TOML file, checked against a declared schema, and the plan that runs it.
+
+A scene says which network, spring law, engine and measurements. The effects switched on
+(:attr:`Scene.effects`) and the stages that run (:func:`plan`: only those the measurements need)
+are derived from it. An example (every key but ``measure.quantities`` has a default)::
+
+    [network]
+    kind = "III"              # I, II, III, IV (lmpnet.generate.CLASSES)
+    seed = 0                  # the first seed: realization i has seed + i
+    realizations = 10
+    delete_fraction = 0.25    # any parameter of the class's generator, checked by the generator
+    nx = 50
+
+    [law]
+    name = "quartic"          # harmonic | quartic
+    k = 1.0                   # spring constant, > 0
+    rest_length = 0.0         # eigen length lt, >= 0
+    D = "class"               # class | l0 | 1 (the stiffness switch, see below)
+
+    [engine]
+    name = "lammps"           # lammps | reference
+    ftol = 1e-10              # on the 2-norm of the interior force vector (decides convergence)
+    strict = true             # a realization that does not converge is an error
+    min_style = "cg"          # ... and every other field of LammpsOptions but workdir
+    bond_style = "class2"     # harmonic law: harmonic | table; quartic law: class2 | table
+
+    [shear]
+    gamma = 1e-3              # strain step of the modulus's central difference, > 0
+    gammas = [0.01, 0.02]     # strains of the stress-strain curve
+    average = "virial"        # virial | length_weighted
+
+    [measure]
+    quantities = ["lengths", "pores", "modulus", "statistics"]
+    rank = true               # rank the pooled distributions against the four laws
+    initial = false           # also measure lengths and pores of the initial networks
+
+The stiffness switch ``law.D``: ``"class"`` (default) keeps what the class sets: class II puts
+its ``stiffness_fraction`` of the edges at ``D = 1`` (stiffness ``k / l0``), the other classes
+have ``D = l0`` everywhere. ``"l0"`` and ``"1"`` set every edge (``"1"`` on class III: edge
+deletion and 100 % stiffness disorder together). With class II only ``"class"`` is allowed: its
+``stiffness_fraction`` is the one place that says which edges are at ``D = 1``.
+
+:func:`load_scene` validates before anything runs: an unknown key, a wrong type, a value out of
+range or not among the allowed names is a :class:`~lmpnet.errors.ParameterError` naming the
+dotted key, the value and what is allowed (``unknown key 'engine.min_styl'; allowed: ...``).
+Nothing is declared twice: class parameters are the generator's (names and types from its
+signature; ranges checked by building the first seed's network, a few ms), LAMMPS options are
+:class:`~lmpnet.engines.lammps.engine.LammpsOptions`'s and checked by it. Every string in a scene
+is a name from a fixed list, so no scene can put a LAMMPS command (``shell``, ``python``,
+``include`` ...) into a deck (whose values are numbers and plain tokens anyway).
+
+Bundled scenes (``lmpnet/scenes/*.toml``) load by name: ``load_scene("quick")``.
+"""
+
+from __future__ import annotations
+
+import inspect
+import json
+import math
+import re
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass, field, fields
+from importlib import resources
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from lmpnet import analysis
+from lmpnet import statistics as stats
+from lmpnet.engines import reference
+from lmpnet.engines.lammps.datafile import bond_types
+from lmpnet.engines.lammps.engine import LammpsOptions
+from lmpnet.engines.lammps.tables import MAX_TABLE_TYPES
+from lmpnet.errors import ConvergenceError, ParameterError
+from lmpnet.generate import CLASSES, make_network
+from lmpnet.network import Network
+from lmpnet.relaxation import ENGINES, Relaxed, relax
+from lmpnet.shear import AVERAGES, shear_modulus, stress_strain
+from lmpnet.springs import LAWS, Springs
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
+__all__ = [
+    "MEASURES", "STAGES", "EngineSection", "LawSection", "MeasureSection", "NetworkSection",
+    "Plan", "Scene", "ShearSection", "build_network", "bundled_scenes", "class_parameters",
+    "describe_bundled", "load_scene", "plan", "run_realization", "schema",
+]  # fmt: skip
+
+# -- what a declared field accepts ---------------------------------------------------------------
+
+
+def _names(values: Sequence[str]) -> str:
+    return ", ".join(repr(v) for v in values)
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+@dataclass(frozen=True)
+class Check:
+    """What a declared field accepts (``kind``), with its choices or lower bound.
+
+    Kinds: ``choice`` (a name of ``values``), ``names`` (a non-empty list of distinct names of
+    ``values``), ``number`` (finite, read as a float), ``integer`` (a TOML integer), ``bool``,
+    ``numbers`` (a list of finite numbers). Bounds: ``>= lo``, or ``> lo`` with ``lo_open``.
+    """
+
+    kind: str
+    values: tuple[str, ...] = ()
+    lo: float | None = None
+    lo_open: bool = False
+
+    def allowed(self) -> str:
+        bound = "" if self.lo is None else f" {'>' if self.lo_open else '>='} {self.lo:g}"
+        return {
+            "choice": f"one of {_names(self.values)}",
+            "names": f"a non-empty list of distinct names from {_names(self.values)}",
+            "number": f"a finite number{bound}",
+            "integer": f"an integer{bound}",
+            "bool": "true or false",
+            "numbers": "a list of finite numbers",
+        }[self.kind]
+
+    def __call__(self, key: str, value):
+        """``value`` checked (and a number made a float); else ParameterError naming ``key``."""
+        if self.kind in ("names", "numbers"):
+            item = Check("choice", self.values) if self.kind == "names" else Check("number")
+            if isinstance(value, list) and (value or self.kind == "numbers"):
+                out = tuple(item(f"{key}[{i}]", v) for i, v in enumerate(value))
+                if self.kind == "numbers" or len(set(out)) == len(out):
+                    return out
+        elif self._accepts(value):
+            return float(value) if self.kind == "number" else value
+        raise ParameterError(f"{key} = {value!r}: expected {self.allowed()}")
+
+    def _accepts(self, value) -> bool:
+        if self.kind == "choice":
+            return isinstance(value, str) and value in self.values
+        if self.kind == "bool":
+            return isinstance(value, bool)
+        if not _is_number(value) or (self.kind == "integer" and not isinstance(value, int)):
+            return False
+        low = self.lo is not None and (value <= self.lo if self.lo_open else value < self.lo)
+        return math.isfinite(value) and not low
+
+
+def _field(default, check: Check, doc: str):
+    """A declared field: its default, its :class:`Check` and one line of documentation."""
+    if isinstance(default, tuple):
+        return field(default_factory=lambda: default, metadata={"check": check, "doc": doc})
+    return field(default=default, metadata={"check": check, "doc": doc})
+
+
+def _declared(cls) -> dict:
+    return {f.name: f for f in fields(cls) if "check" in f.metadata}
+
+
+def _unknown(path: str, table: Mapping, allowed: Sequence[str], where: str = "") -> None:
+    unknown = [key for key in table if key not in allowed]
+    if unknown:
+        key = f"{path}.{unknown[0]}" if path else unknown[0]
+        raise ParameterError(f"unknown key {key!r}{where}; allowed: {', '.join(allowed)}")
+
+
+def _table(path: str, value) -> dict:
+    if not isinstance(value, dict):
+        raise ParameterError(f"{path} = {value!r}: expected a table [{path}]")
+    return value
+
+
+def _checked(cls, table: Mapping, path: str, extra: Sequence[str] = (), where: str = "") -> dict:
+    """The declared fields of ``cls`` given in ``table``, checked; other keys but ``extra`` fail."""
+    declared = _declared(cls)
+    _unknown(path, table, [*declared, *extra], where)
+    return {name: f.metadata["check"](f"{path}.{name}", table[name])
+            for name, f in declared.items() if name in table}  # fmt: skip
+
+
+# -- the sections --------------------------------------------------------------------------------
+
+
+def class_parameters(kind: str) -> dict[str, inspect.Parameter]:
+    """The parameters of class ``kind``'s generator (``lmpnet.generate.CLASSES``), seed aside."""
+    parameters = inspect.signature(CLASSES[kind]).parameters
+    return {name: p for name, p in parameters.items() if name != "seed"}
+
+
+def _parameter_check(p: inspect.Parameter) -> Check:
+    # The type comes from the generator's default; the range is the generator's to check.
+    return Check("integer") if isinstance(p.default, int) else Check("number")
+
+
+@dataclass(frozen=True)
+class NetworkSection:
+    """``[network]``: the class, the realizations, and the class's generator parameters.
+
+    Attributes:
+        kind: the network class.
+        seed: the first seed; realization ``i`` has seed ``seed + i``.
+        realizations: how many realizations.
+        params: every parameter of the class's generator, defaults filled in (read-only).
+    """
+
+    kind: str = _field("I", Check("choice", tuple(CLASSES)), "network class")
+    seed: int = _field(0, Check("integer", lo=0), "seed of the first realization")
+    realizations: int = _field(1, Check("integer", lo=1), "number of realizations")
+    params: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "params", MappingProxyType(dict(self.params)))
+
+    @classmethod
+    def parse(cls, table: Mapping) -> NetworkSection:
+        kind = Check("choice", tuple(CLASSES))("network.kind", table.get("kind", cls.kind))
+        parameters = class_parameters(kind)
+        values = _checked(cls, table, "network", list(parameters), f" for class {kind}")
+        params = {name: p.default for name, p in parameters.items()}
+        params.update({name: _parameter_check(p)(f"network.{name}", table[name])
+                       for name, p in parameters.items() if name in table})  # fmt: skip
+        return cls(**values, params=params)
+
+
+@dataclass(frozen=True)
+class LawSection:
+    """``[law]``: the spring law and the per-edge values it is given (see the module notes)."""
+
+    name: str = _field("harmonic", Check("choice", LAWS), "spring law")
+    k: float = _field(1.0, Check("number", lo=0.0, lo_open=True), "spring constant, every edge")
+    rest_length: float = _field(0.0, Check("number", lo=0.0), "rest length lt, every edge")
+    D: str = _field("class", Check("choice", ("class", "l0", "1")), "stiffness switch D")
+
+
+_LAMMPS_FIELDS = {f.name: f for f in fields(LammpsOptions)}
+# Never from a scene: the folder is the runner's business, per-bond output the plan's.
+LAMMPS_KEYS = tuple(name for name in _LAMMPS_FIELDS if name not in ("workdir", "per_bond"))
+"""The ``[engine]`` keys that are :class:`LammpsOptions` fields (checked by LammpsOptions)."""
+_ENGINE_KEYS = {"lammps": LAMMPS_KEYS, "reference": reference.OPTIONS}
+_NEWTON_STEPS = inspect.signature(reference.relax).parameters["max_iterations"].default
+
+
+@dataclass(frozen=True)
+class EngineSection:
+    """``[engine]``: the engine, its tolerance, and the options of that engine.
+
+    Attributes:
+        name: ``"lammps"`` or ``"reference"``.
+        ftol: tolerance on the 2-norm of the interior force vector (decides convergence).
+        strict: a relaxation that does not converge raises (else it warns).
+        max_iterations: Newton steps of the reference engine (``reference`` only).
+        lammps: the :class:`LammpsOptions` (``lammps`` only; any field but ``workdir`` may be
+            set in the section, and LammpsOptions checks it).
+    """
+
+    name: str = _field("lammps", Check("choice", ENGINES), "engine")
+    ftol: float = _field(1e-10, Check("number", lo=0.0, lo_open=True), "force tolerance")
+    strict: bool = _field(True, Check("bool"), "a non-converged relaxation is an error")
+    max_iterations: int = _field(_NEWTON_STEPS, Check("integer", lo=0), "reference: Newton steps")
+    lammps: LammpsOptions | None = None
+
+    @classmethod
+    def parse(cls, table: Mapping, law: str) -> EngineSection:
+        values = _checked(cls, table, "engine", extra=LAMMPS_KEYS)
+        name = values.get("name", cls.name)
+        for engine, keys in _ENGINE_KEYS.items():
+            given = [key for key in keys if key in table]
+            if given and engine != name:
+                raise ParameterError(f"engine.{given[0]} is an option of engine.name = "
+                                     f"{engine!r}, not of {name!r}")  # fmt: skip
+        if name != "lammps":
+            return cls(**values)
+        given = {key: table[key] for key in LAMMPS_KEYS if key in table}
+        for key, value in given.items():  # a TOML integer in a float field is that float
+            if "float" in str(_LAMMPS_FIELDS[key].type) and _is_number(value):
+                given[key] = float(value)
+        try:
+            options = LammpsOptions(**given)
+            options.style_for(law)
+        except ParameterError as error:
+            raise ParameterError(f"engine.{error}") from error
+        return cls(**values, lammps=options)
+
+    @property
+    def options(self) -> dict[str, Any]:
+        """The engine options for :func:`lmpnet.relax` (unset LAMMPS options left out)."""
+        if self.lammps is None:
+            return {"max_iterations": self.max_iterations}
+        return {key: value for key, value in asdict(self.lammps).items()
+                if key in LAMMPS_KEYS and value is not None}  # fmt: skip
+
+
+@dataclass(frozen=True)
+class ShearSection:
+    """``[shear]``: the strains of the sheared measurements (unused unless one is asked for)."""
+
+    gamma: float = _field(1e-3, Check("number", lo=0.0, lo_open=True), "modulus strain step")
+    gammas: tuple[float, ...] = _field((), Check("numbers"), "stress-strain strains, in order")
+    average: str = _field("virial", Check("choice", AVERAGES), "stress definition")
+
+
+@dataclass(frozen=True)
+class Measure:
+    """What one measurement needs: its stages, and whether it reads per-bond engine output."""
+
+    stages: tuple[str, ...]
+    ensemble: tuple[str, ...]
+    per_bond: bool
+    doc: str
+
+
+# fmt: off
+MEASURES: Mapping[str, Measure] = MappingProxyType({
+    "lengths": Measure(("relax", "lengths"), ("pool", "rank"), False,
+                       "bond lengths l1 / l_tri (positions only)"),
+    "stretches": Measure(("relax", "stretches"), ("pool", "rank"), False,
+                         "stretches l1 / l0 (positions only)"),
+    "pores": Measure(("relax", "pores"), ("pool", "rank"), False,
+                     "pore areas over A0 (positions only)"),
+    "degrees": Measure(("degrees",), ("pool",), False, "node degrees: topology, no relaxation"),
+    "modulus": Measure(("relax", "shear_modulus"), ("pool",), True,
+                       "shear modulus: stresses from the per-bond forces"),
+    "stress_strain": Measure(("relax", "stress_strain"), ("pool",), True,
+                             "stress-strain curve: stresses from the per-bond forces"),
+    "statistics": Measure(("relax", "statistics"), ("statistics_table",), False,
+                          "the appendix statistics (one column is relaxed / initial length)"),
+    "figures": Measure((), ("figures",), False, "figures of the other measurements"),
+})
+# fmt: on
+"""The measurements a scene can ask for (``measure.quantities``), and what each needs."""
+
+
+@dataclass(frozen=True)
+class MeasureSection:
+    """``[measure]``: what is measured (``quantities``, required), and how."""
+
+    quantities: tuple[str, ...] = _field((), Check("names", tuple(MEASURES)), "measurements")
+    rank: bool = _field(True, Check("bool"), "rank pooled lengths, stretches, pores (four laws)")
+    initial: bool = _field(False, Check("bool"), "also lengths and pores of the initial network")
+
+
+SECTIONS = {"network": NetworkSection, "law": LawSection, "engine": EngineSection,
+            "shear": ShearSection, "measure": MeasureSection}  # fmt: skip
+
+
+# -- the scene ----------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A validated scene; build it with :func:`load_scene` or :meth:`Scene.from_dict`.
+
+    Attributes:
+        network, law, engine, shear, measure: the sections.
+        name: the bundled name or the file's stem (None for text); not compared.
+        source: the TOML text it was read from, verbatim (provenance); not compared.
+    """
+
+    network: NetworkSection
+    law: LawSection
+    engine: EngineSection
+    shear: ShearSection
+    measure: MeasureSection
+    name: str | None = field(default=None, compare=False)
+    source: str = field(default="", compare=False, repr=False)
+
+    @classmethod
+    def from_dict(cls, data: Mapping, name: str | None = None, source: str = "") -> Scene:
+        """Validate ``data`` (a parsed TOML document) and return the scene."""
+        _unknown("", data, list(SECTIONS))
+        tables = {key: _table(key, data.get(key, {})) for key in SECTIONS}
+        law = LawSection(**_checked(LawSection, tables["law"], "law"))
+        scene = cls(
+            network=NetworkSection.parse(tables["network"]),
+            law=law,
+            engine=EngineSection.parse(tables["engine"], law.name),
+            shear=ShearSection(**_checked(ShearSection, tables["shear"], "shear")),
+            measure=MeasureSection(**_checked(MeasureSection, tables["measure"], "measure")),
+            name=name,
+            source=source,
+        )
+        if not scene.measure.quantities:
+            raise ParameterError("measure.quantities is missing: a scene asks for at least one "
+                                 f"of {_names(tuple(MEASURES))}")  # fmt: skip
+        _check_together(scene)
+        return scene
+
+    @property
+    def seeds(self) -> tuple[int, ...]:
+        """The seeds of the realizations: ``seed, seed + 1, ...``."""
+        return tuple(range(self.network.seed, self.network.seed + self.network.realizations))
+
+    @property
+    def effects(self) -> tuple[str, ...]:
+        """The physical effects switched on, derived from the sections (never declared twice)."""
+        kind, p, q = self.network.kind, self.network.params, self.measure.quantities
+        on = {
+            "length_disorder": kind == "IV" or p.get("dl", 0.0) > 0,
+            "stiffness_disorder": p.get("stiffness_fraction", 0.0) > 0 or self.law.D == "1",
+            "edge_deletion": p.get("delete_fraction", 0.0) > 0,
+            "nearest_neighbour": kind == "IV",
+            "quartic": self.law.name == "quartic",
+            "rest_length": self.law.rest_length > 0,
+            "shear": "modulus" in q or "stress_strain" in q,
+        }
+        return tuple(name for name, active in on.items() if active)
+
+    def to_dict(self) -> dict[str, dict[str, Any]]:
+        """Every setting, defaults filled in, as plain TOML values (no None)."""
+        net = self.network
+        out = {"network": {"kind": net.kind, "seed": net.seed,
+                           "realizations": net.realizations, **net.params}}  # fmt: skip
+        for section in ("law", "engine", "shear", "measure"):
+            values = getattr(self, section)
+            out[section] = {name: getattr(values, name) for name in _declared(type(values))}
+        del out["engine"]["max_iterations"]
+        out["engine"].update(self.engine.options)
+        if not self.shear.gammas:
+            del out["shear"]["gammas"]
+        return out
+
+    def to_toml(self) -> str:
+        """The scene as TOML, every setting explicit: ``load_scene(s.to_toml()) == s``."""
+        lines = []
+        for section, table in self.to_dict().items():
+            lines += [f"[{section}]", *(f"{k} = {_toml(v)}" for k, v in table.items()), ""]
+        return "\n".join(lines)
+
+
+def _toml(value) -> str:
+    # JSON's scalars are TOML's for what a scene holds: names, booleans, and finite numbers
+    # written as repr (which reads back to the same double).
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(map(_toml, value)) + "]"
+    return json.dumps(value)
+
+
+def _check_together(scene: Scene) -> None:
+    """Checks across sections, and the generator's own on the first seed."""
+    q = scene.measure.quantities
+    if scene.network.kind == "II" and scene.law.D != "class":
+        raise ParameterError(
+            f"law.D = {scene.law.D!r} with network.kind = 'II': class II's stiffness_fraction "
+            "says which edges are at D = 1; use law.D = 'class', or class I with law.D = '1'"
+        )
+    if "stress_strain" in q and not scene.shear.gammas:
+        raise ParameterError("measure 'stress_strain' needs shear.gammas (a list of strains)")
+    if q == ("figures",):
+        raise ParameterError("measure.quantities = ['figures']: figures draw the other "
+                             "measurements; add at least one of them")  # fmt: skip
+    network = build_network(scene, scene.network.seed)
+    opts = scene.engine.lammps
+    if opts is not None and opts.style_for(scene.law.name) == "table":
+        types = bond_types(Springs.of(network, scene.law.name), "table", opts.stiffness_bins)
+        if types.n_types > MAX_TABLE_TYPES:
+            raise ParameterError(
+                f"engine.bond_style = 'table' gives {types.n_types} bond types on seed "
+                f"{scene.network.seed} (more than {MAX_TABLE_TYPES} take minutes to read): set "
+                f"engine.stiffness_bins <= {MAX_TABLE_TYPES}, or use the exact bond style"
+            )
+
+
+def build_network(scene: Scene, seed: int) -> Network:
+    """The network of one realization: the class's generator, then the law's per-edge values.
+
+    The generator's errors (a range, an unreachable deletion fraction) come back naming the
+    scene key: ``network.delete_fraction = 0.9 asks for ...``.
+    """
+    section, law = scene.network, scene.law
+    try:
+        network = make_network(section.kind, seed=seed, **section.params)
+        changes = {}
+        if np.any(network.k != law.k):
+            changes["k"] = law.k
+        if np.any(network.rest_length != law.rest_length):
+            changes["rest_length"] = law.rest_length
+        if law.D != "class":
+            changes["stiffness_disorder"] = law.D == "1"
+        return network.replace(**changes) if changes else network
+    except ValueError as error:
+        text = str(error)
+        named = any(text.startswith(f"{key} =") for key in [*section.params, "seed"])
+        raise ParameterError(("network." if named else "network: ") + text) from error
+
+
+def schema(kind: str = "I") -> dict[str, tuple[str, Any, str]]:
+    """Every key a scene of class ``kind`` may set: ``{dotted key: (kind, default, allowed)}``.
+
+    ``kind`` is a :class:`Check` kind, or ``lammps`` for the options LammpsOptions checks
+    (``allowed`` is then the field's annotation, e.g. ``"str"``).
+    """
+    out = {}
+    for section, cls in SECTIONS.items():
+        for name, f in _declared(cls).items():
+            default = f.default_factory() if callable(f.default_factory) else f.default
+            out[f"{section}.{name}"] = (f.metadata["check"].kind, default,
+                                        f.metadata["check"].allowed())  # fmt: skip
+    for name, p in class_parameters(kind).items():
+        check = _parameter_check(p)
+        out[f"network.{name}"] = (check.kind, p.default, f"{check.allowed()} (generator's range)")
+    for name in LAMMPS_KEYS:
+        out[f"engine.{name}"] = ("lammps", _LAMMPS_FIELDS[name].default, _LAMMPS_FIELDS[name].type)
+    return out
+
+
+# -- loading -------------------------------------------------------------------------------------
+
+_BUNDLED_NAME = re.compile(r"^[A-Za-z0-9_]+$")
+
+
+def bundled_scenes() -> tuple[str, ...]:
+    """The names of the bundled scenes (``lmpnet/scenes/*.toml``)."""
+    folder = resources.files("lmpnet.scenes")
+    return tuple(sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml")))
+
+
+def describe_bundled(name: str) -> str:
+    """The one-line description of a bundled scene: the first sentence of its leading comment."""
+    if name not in bundled_scenes():
+        raise ParameterError(f"scene {name!r} is not bundled ({', '.join(bundled_scenes())})")
+    text = resources.files("lmpnet.scenes").joinpath(f"{name}.toml").read_text()
+    words = []
+    for line in text.splitlines():
+        if not line.startswith("#"):
+            break
+        words += line.lstrip("#").split()
+    comment = " ".join(words)
+    return comment[: comment.index(". ") + 1] if ". " in comment else comment
+
+
+def _read(source: str | Path) -> tuple[str, str | None]:
+    if isinstance(source, Path):
+        return source.read_text(), source.stem
+    if not isinstance(source, str):
+        raise ParameterError(f"scene = {source!r}: expected a path, a bundled name or TOML text")
+    if any(c in source for c in "\n=[") or not source.strip():
+        return source, None
+    if source.endswith(".toml") or "/" in source or "\\" in source:
+        return Path(source).read_text(), Path(source).stem
+    resource = resources.files("lmpnet.scenes").joinpath(f"{source}.toml")
+    if not _BUNDLED_NAME.fullmatch(source) or not resource.is_file():
+        raise ParameterError(
+            f"scene {source!r} is not a bundled scene ({', '.join(bundled_scenes())}), a path "
+            "to a .toml file, or TOML text"
+        )
+    return resource.read_text(), source
+
+
+def load_scene(source: str | Path) -> Scene:
+    """Read and validate a scene.
+
+    Args:
+        source: a :class:`~pathlib.Path` or a string ending in ``.toml`` (a file), the name of
+            a bundled scene (``"quick"``, see :func:`bundled_scenes`), or TOML text.
+
+    Raises:
+        ParameterError: invalid TOML, or anything the schema refuses (the message names the
+            dotted key, the value and what is allowed). Nothing has run when it is raised.
+
+    Example:
+        >>> scene = load_scene('[network]\\nnx = 6\\nny = 5\\n[measure]\\nquantities = ["degrees"]')
+        >>> plan(scene).stages
+        ('generate', 'degrees', 'pool')
+    """
+    text, name = _read(source)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise ParameterError(f"scene {name or '(text)'}: not valid TOML: {error}") from error
+    return Scene.from_dict(data, name=name, source=text)
+
+
+# -- the plan ------------------------------------------------------------------------------------
+
+# fmt: off
+STAGES: Mapping[str, tuple[str, str]] = MappingProxyType({
+    "generate": ("realization", "build the seed's network (build_network); always"),
+    "relax": ("realization", "lmpnet.relax with [law] and [engine], boundary held; for every "
+                             "measure but degrees"),
+    "shear_modulus": ("realization", "from the relaxed state shear by +gamma and by -gamma, relax "
+                                     "both, central difference (lmpnet.shear.shear_modulus)"),
+    "stress_strain": ("realization", "shear through shear.gammas by continuation "
+                                     "(lmpnet.shear.stress_strain)"),
+    "lengths": ("realization", "analysis.bond_lengths, relaxed (and initial)"),
+    "stretches": ("realization", "analysis.stretches, relaxed"),
+    "pores": ("realization", "analysis.pore_areas, relaxed (and initial)"),
+    "degrees": ("realization", "analysis.degrees of the network (topology only)"),
+    "statistics": ("realization", "statistics.network_statistics(network, relaxed)"),
+    "pool": ("ensemble", "each sample concatenated over the realizations; modulus mean, std"),
+    "rank": ("ensemble", "analysis.rank of each pooled length, stretch and pore sample"),
+    "statistics_table": ("ensemble", "mean and std over realizations, as a markdown table"),
+    "figures": ("ensemble", "lmpnet.plot of the pooled samples: drawn and saved by the runner"),
+})
+# fmt: on
+"""Every stage, in the order stages run: ``name -> (scope, what it does)``. The realization
+stages run in :func:`run_realization`, one seed at a time; the ensemble stages after all
+realizations, in :func:`lmpnet.run.summarize` (but ``figures``: ``lmpnet plot`` draws them from
+the store)."""
+
+
+@dataclass(frozen=True)
+class Plan:
+    """The stages a scene needs, and what they need of the engine.
+
+    Attributes:
+        stages: the stages to run, in order (names of :data:`STAGES`).
+        needs_relaxation: a relax stage runs (not for a degrees-only scene).
+        needs_shear: a sheared stage runs (``modulus`` or ``stress_strain`` asked for).
+        needs_tables: LAMMPS will write and read spring tables (a ``table`` bond style, and
+            something is relaxed).
+        needs_per_bond_output: a measure reads the engine's per-bond forces (the stresses of
+            ``modulus`` and ``stress_strain``); lengths, stretches, pores need positions only.
+        relax_options: the keyword arguments of every :func:`lmpnet.relax` call.
+    """
+
+    stages: tuple[str, ...]
+    needs_relaxation: bool
+    needs_shear: bool
+    needs_tables: bool
+    needs_per_bond_output: bool
+    relax_options: Mapping[str, Any]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "relax_options", MappingProxyType(dict(self.relax_options)))
+
+    @property
+    def realization_stages(self) -> tuple[str, ...]:
+        return tuple(s for s in self.stages if STAGES[s][0] == "realization")
+
+    @property
+    def ensemble_stages(self) -> tuple[str, ...]:
+        return tuple(s for s in self.stages if STAGES[s][0] == "ensemble")
+
+    def describe(self) -> str:
+        """One line per stage: its place, name, scope and what it does."""
+        return "\n".join(f"{i}. {s} ({STAGES[s][0]}): {STAGES[s][1]}"
+                         for i, s in enumerate(self.stages, 1))  # fmt: skip
+
+
+def plan(scene: Scene) -> Plan:
+    """The stages ``scene``'s measurements need, in :data:`STAGES` order, and their flags."""
+    wanted, per_bond = {"generate"}, False
+    for name in scene.measure.quantities:
+        wanted.update(MEASURES[name].stages, MEASURES[name].ensemble)
+        per_bond |= MEASURES[name].per_bond
+    if not scene.measure.rank:
+        wanted.discard("rank")
+    stages = tuple(s for s in STAGES if s in wanted)
+    opts = scene.engine.lammps
+    options = {"ftol": scene.engine.ftol, "strict": scene.engine.strict, **scene.engine.options}
+    if opts is not None and "per_bond" in _LAMMPS_FIELDS:
+        options["per_bond"] = per_bond  # the engine leaves per-bond output out when it can
+    table = opts is not None and opts.style_for(scene.law.name) == "table"
+    return Plan(
+        stages=stages,
+        needs_relaxation="relax" in stages,
+        needs_shear=bool({"shear_modulus", "stress_strain"} & wanted),
+        needs_tables=table and "relax" in stages,
+        needs_per_bond_output=per_bond,
+        relax_options=options,
+    )
+
+
+_plan_of = plan  # run_realization's argument is called plan
+
+
+# -- one realization -----------------------------------------------------------------------------
+
+
+def _relaxed(state: dict, stage: str) -> Relaxed:
+    if "relaxed" not in state:  # a hand-made plan without relax
+        raise ParameterError(f"stage {stage!r} needs the stage 'relax' before it")
+    return state["relaxed"]
+
+
+def _record(r: Relaxed) -> dict[str, Any]:
+    return {"converged": r.converged, "force_norm": r.force_norm, "residual": r.residual,
+            "error_bound": r.error_bound, "energy": r.energy,
+            "iterations": r.iterations}  # fmt: skip
+
+
+def _generate(scene, plan_, seed, state):
+    net = state["network"] = build_network(scene, seed)
+    names = ("positions", "edges", "boundary", "k", "l0", "rest_length", "stiffness_disorder")
+    return {"kind": net.kind, "params": dict(net.params), "n_nodes": net.n_nodes,
+            "n_edges": net.n_edges, "cell": net.cell, "area": net.area, "seed": net.seed,
+            "l_tri": net.l_tri, **{name: getattr(net, name) for name in names}}  # fmt: skip
+
+
+def _relax(scene, plan_, seed, state):
+    law, engine = scene.law.name, scene.engine.name
+    r = state["relaxed"] = relax(state["network"], law, engine, **plan_.relax_options)
+    out = {**_record(r), "positions": r.positions, "evaluations": r.evaluations,
+           "stop_reason": r.stop_reason, "timings": dict(r.timings), "options": dict(r.options),
+           "log": r.log}  # fmt: skip
+    if plan_.needs_per_bond_output:
+        out["bond_forces"] = r.bond_forces
+    return out
+
+
+def _shear_modulus(scene, plan_, seed, state):
+    m = shear_modulus(_relaxed(state, "shear_modulus"), gamma=scene.shear.gamma,
+                      average=scene.shear.average, **plan_.relax_options)  # fmt: skip
+    return {"mu": m.mu, "mu0": m.mu0, "ratio": m.ratio, "gamma": m.gamma,
+            "stress_plus": m.stress_plus, "stress_minus": m.stress_minus,
+            "error_bound": m.error_bound, "sheared": [_record(s) for s in m.sheared]}  # fmt: skip
+
+
+def _stress_strain(scene, plan_, seed, state):
+    c = stress_strain(_relaxed(state, "stress_strain"), scene.shear.gammas,
+                      average=scene.shear.average, **plan_.relax_options)  # fmt: skip
+    return {"gammas": c.gammas, "stresses": c.stresses, "shear_stress": c.shear_stress,
+            "energies": c.energies,
+            "converged": np.array([s.converged for s in c.states])}  # fmt: skip
+
+
+def _sample(stage: str, measure, initial: bool):
+    def run(scene, plan_, seed, state):
+        out = {"relaxed": measure(_relaxed(state, stage))}
+        if initial and scene.measure.initial:
+            out["initial"] = measure(state["network"])
+        return out
+
+    return run
+
+
+def _degrees(scene, plan_, seed, state):
+    d = analysis.degrees(state["network"])
+    return {"degrees": d, "histogram": analysis.degree_histogram(d)}
+
+
+def _statistics(scene, plan_, seed, state):
+    return stats.network_statistics(state["network"], _relaxed(state, "statistics"))
+
+
+_RUN = {
+    "generate": _generate,
+    "relax": _relax,
+    "shear_modulus": _shear_modulus,
+    "stress_strain": _stress_strain,
+    "lengths": _sample("lengths", analysis.bond_lengths, initial=True),
+    "stretches": _sample("stretches", analysis.stretches, initial=False),  # initially all 1
+    "pores": _sample("pores", analysis.pore_areas, initial=True),
+    "degrees": _degrees,
+    "statistics": _statistics,
+}
+
+
+def run_realization(scene: Scene, plan: Plan | None, seed: int) -> dict[str, Any]:
+    """Run the realization stages of ``plan`` for one seed: a pure function of its arguments.
+
+    Nothing is written (the LAMMPS engine's temporary folder goes after a good run), so
+    realizations can run in any process, in any order.
+
+    Args:
+        scene: the scene.
+        plan: its plan (None: ``plan(scene)``).
+        seed: the realization's seed (normally one of ``scene.seeds``).
+
+    Returns:
+        ``{"seed", "stages_run", "timings", <stage>: {...}}`` with, for each stage that ran,
+        its arrays and scalars: ``generate`` the network's arrays; ``relax`` positions and
+        diagnostics (``bond_forces`` only if a measure needs them); ``shear_modulus`` ``mu``,
+        ``ratio``, stresses; ``stress_strain`` the curve; ``lengths``, ``stretches``, ``pores``
+        the ``relaxed`` (and ``initial``) samples; ``degrees``; ``statistics``.
+        ``stages_run`` is the tuple of stages in the order they ran.
+
+    Raises:
+        ConvergenceError: a relaxation did not converge (``engine.strict``), naming the seed
+            and the stage.
+    """
+    plan_ = _plan_of(scene) if plan is None else plan
+    Check("integer", lo=0)("seed", seed)
+    state: dict[str, Any] = {}
+    out: dict[str, Any] = {"seed": seed, "stages_run": (), "timings": {}}
+    for stage in plan_.realization_stages:
+        t = time.perf_counter()
+        try:
+            out[stage] = _RUN[stage](scene, plan_, seed, state)
+        except ConvergenceError as error:
+            raise ConvergenceError(f"seed {seed}, stage {stage}: {error}", error.result) from error
+        out["timings"][stage] = time.perf_counter() - t
+        out["stages_run"] += (stage,)
+    return out
