@@ -10,6 +10,13 @@ the boundary nodes are held where the starting positions put them. The engines a
 Both return a :class:`Relaxed`. Whatever the engine says about why it stopped, convergence is
 decided here, from :mod:`lmpnet.springs`'s own forces at the returned positions: the 2-norm of
 the interior force vector must be at most ``ftol`` (LAMMPS's own ``ftol`` criterion).
+
+``ftol`` is absolute, in force units. No engine gets below the round-off floor of the forces,
+which grows with the stiffness *and* with the coordinates' magnitude (:func:`force_floor`:
+~2e-12 on the paper's networks, ~1e-6 with stiffness contrast 1e6 or bonds of initial length
+1e-8 at ``D = 1``, 35x higher when the same network sits 1000 l_tri from the origin). A
+tolerance below it is reported as not converged, with the residual reached and the floor, and
+a warning is issued before the run when ``ftol`` is far below it.
 """
 
 from __future__ import annotations
@@ -28,9 +35,12 @@ from lmpnet.errors import ConvergenceError, ParameterError
 from lmpnet.network import Network
 from lmpnet.springs import Springs, check_law
 
-__all__ = ["ENGINES", "Relaxed", "relax"]
+__all__ = ["ENGINES", "Relaxed", "force_floor", "relax"]
 
 ENGINES = ("lammps", "reference")
+
+FLOOR_WARNING = 0.1
+"""relax() warns before the run when ``ftol`` is below this fraction of the start's floor."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -114,6 +124,11 @@ class Relaxed:
         return self.force_norm / self.springs.convexity(self.network.interior)
 
     @property
+    def force_floor(self) -> float:
+        """Estimated round-off floor of ``force_norm`` at ``positions`` (:func:`force_floor`)."""
+        return force_floor(self.springs, self.network, self.positions)
+
+    @property
     def stretches(self) -> np.ndarray:
         """``(E,)`` stretches ``l1 / l0``."""
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -166,6 +181,41 @@ def interior_force(springs: Springs, network: Network, positions: np.ndarray):
     return f, float(norms.max(initial=0.0)), float(np.linalg.norm(f))
 
 
+def force_floor(springs: Springs, network: Network, positions: np.ndarray) -> float:
+    r"""Estimated round-off floor of the interior force 2-norm near ``positions``.
+
+    Rounding a coordinate ``x`` to a double moves it by up to ``eps |x|``, which changes the
+    force of a spring by its stiffness times that; the force sum itself errs by ``eps |t|``.
+    With :math:`\kappa_b = \max(|e''(l_b)|, |t_b / l_b|)` (the spring's largest Hessian
+    eigenvalue) and :math:`|x|_b` the largest coordinate of its two nodes,
+
+    .. math::
+
+        F_\text{floor} = \epsilon \Big(\sum_{i\ \text{interior}} \sum_{b \ni i}
+            (|t_b| + \kappa_b |x|_b)^2\Big)^{1/2}.
+
+    An estimate, not a bound. Measured on classes I-IV (both laws), stiffness contrast 1e6,
+    and a network shifted 1000 l_tri from the origin: LAMMPS cg/hftn stalled at 0.4-0.6 of it,
+    the exact sparse solve (harmonic) lands at 1.2-3 times it, Newton at 0.4-0.65 times it. A
+    ``ftol`` below it may not be reachable by any engine; well below it, it is not.
+    """
+    x = np.asarray(positions, dtype=float)
+    d = springs.bond_vectors(x)
+    l = np.linalg.norm(d, axis=1)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        t = springs.bond_tension(l)
+        # t / l; for lt = 0 it is c2 + c4 l^2, finite also at l = 0.
+        t_over_l = np.where(l > 0, t / np.where(l > 0, l, 1.0), springs.c2 + springs.c4 * l * l)
+        kappa = np.maximum(np.abs(springs.bond_curvature(l)), np.abs(t_over_l))
+        reach = np.abs(x).max(axis=1)
+        i, j = network.edges[:, 0], network.edges[:, 1]
+        term = (np.abs(t) + kappa * np.maximum(reach[i], reach[j])) ** 2
+    total = np.zeros(network.n_nodes)
+    np.add.at(total, i, term)
+    np.add.at(total, j, term)
+    return float(np.finfo(float).eps * np.sqrt(total[network.interior].sum()))
+
+
 def sheared_positions(network: Network, positions: np.ndarray, gamma: float) -> np.ndarray:
     """``positions`` under the simple shear ``x += gamma (y - y_c)``, ``y_c`` the cell's centre."""
     y_c = 0.5 * (network.cell[1] + network.cell[3])
@@ -195,8 +245,11 @@ def relax(
             network's initial positions.
         gamma: simple-shear strain applied to ``positions`` before relaxing (see
             :func:`sheared_positions`); the boundary is held at its sheared place.
-        ftol: tolerance on the 2-norm of the interior force vector (force units, as LAMMPS's
-            ``minimize`` ``ftol``). Decides ``converged``.
+        ftol: tolerance on the 2-norm of the interior force vector (force units, absolute, as
+            LAMMPS's ``minimize`` ``ftol``). Decides ``converged``. Below the round-off floor
+            (:func:`force_floor`; it scales with the stiffness) it cannot be met: a warning is
+            issued before the run when ``ftol`` is below a tenth of the floor at the start, and
+            a non-converged result says so.
         strict: raise :class:`~lmpnet.errors.ConvergenceError` (carrying the result) when not
             converged; with ``strict=False`` a warning is issued and the result returned.
         **options: engine options, see :func:`lmpnet.engines.lammps.relax` and
@@ -204,6 +257,11 @@ def relax(
 
     Returns:
         A :class:`Relaxed`.
+
+    Raises:
+        ParameterError: bad arguments, or a start where springs.py's energy or forces overflow.
+        ConvergenceError: not converged (``strict``), or an engine returned non-finite values.
+        LammpsError: LAMMPS stopped with an error (its message and the kept log's path).
     """
     check_law(law)
     if engine not in ENGINES:
@@ -215,6 +273,16 @@ def relax(
     start = network.positions if positions is None else network.check_positions(positions)
     start = sheared_positions(network, start, gamma) if gamma else np.array(start)
     springs = Springs.of(network, law)
+    _check_start(springs, network, start)
+    floor = force_floor(springs, network, start)
+    if ftol < FLOOR_WARNING * floor:
+        warnings.warn(
+            f"ftol = {ftol:.3g} is far below the estimated round-off floor of the forces at the "
+            f"start ({floor:.2g}, see lmpnet.relaxation.force_floor): no engine is expected to "
+            "reach it, and LAMMPS may run to maxiter",
+            RuntimeWarning,
+            stacklevel=2,
+        )
 
     if engine == "lammps":
         from lmpnet.engines.lammps import relax as run
@@ -234,6 +302,11 @@ def relax(
             f"stop reason: {out.get('stop_reason')}"
         )
     _, residual, force_norm = interior_force(springs, network, x)
+    if not (np.isfinite(force_norm) and np.isfinite(out["energy"])):
+        raise ConvergenceError(
+            f"{engine} returned positions where the energy ({out['energy']!r}) or the force "
+            f"norm ({force_norm!r}) is not finite; stop reason: {out.get('stop_reason')}"
+        )
     d = springs.bond_vectors(x)
     lengths = np.linalg.norm(d, axis=1)
     bond_forces = out.pop("bond_forces", None)
@@ -255,8 +328,46 @@ def relax(
         **out,
     )
     if not result.converged:
-        message = f"relaxation did not converge: {result.summary()}"
+        message = f"relaxation did not converge: {result.summary()}" + _diagnosis(result)
         if strict:
             raise ConvergenceError(message, result)
         warnings.warn(message, RuntimeWarning, stacklevel=2)
     return result
+
+
+def _check_start(springs: Springs, network: Network, start: np.ndarray) -> None:
+    """Refuse a start whose energy or forces overflow (finite but huge stiffness or lengths)."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        energy = springs.energy(start)
+        forces = springs.forces(start)
+    if np.isfinite(energy) and np.isfinite(forces).all():
+        return
+    b = int(np.argmax(np.maximum(springs.c2, springs.c4)))
+    raise ParameterError(
+        f"the energy ({energy!r}) or the forces at the start are not finite in double "
+        f"precision: the stiffness is too large (largest: edge {b}, c2 = {springs.c2[b]:.3g}, "
+        f"c4 = {springs.c4[b]:.3g}) or the coordinates too large; rescale k or the lengths"
+    )
+
+
+def _diagnosis(result: Relaxed) -> str:
+    """Why a relaxation may have stopped short: the round-off floor, or the LAMMPS attempts."""
+    notes = []
+    floor = result.force_floor
+    if result.ftol < floor:
+        notes.append(
+            f"ftol {result.ftol:.3g} is below the estimated round-off floor of these forces "
+            f"({floor:.2g}; it grows with stiffness and coordinate magnitude, see "
+            f"lmpnet.relaxation.force_floor): ask for ftol >= {10 * floor:.1g}"
+        )
+    elif result.force_norm <= 3 * floor:
+        notes.append(f"the residual reached is at the estimated round-off floor ({floor:.2g})")
+    attempts = result.options.get("attempts", ())
+    if result.engine == "lammps" and len(attempts) > 1 and result.ftol >= floor:
+        styles = ", ".join(a["min_style"] for a in attempts)
+        notes.append(
+            f"LAMMPS made {len(attempts)} attempts ({styles}); the reference engine "
+            "(engine='reference': Newton on the sparse Hessian) copes with stiffness "
+            "contrasts that LAMMPS's minimizers do not"
+        )
+    return "".join(f"\n  {note}" for note in notes)

@@ -12,10 +12,43 @@ more than :data:`~lmpnet.engines.lammps.tables.MAX_TABLE_TYPES` need ``stiffness
 log-spaced bins: relative coefficient error ``(c_max/c_min)^(1/M) - 1``, displacement error
 about ``1/M`` l_tri). The quartic law's default is ``class2``, which is exact (relative error
 3e-16) and fastest; ``table`` is there for the tabulated form and any law springs.py defines.
+
+**Recovery** (``recover=True``, the default). LAMMPS's stop reason is not proof of convergence:
+with half the bonds 1e6 times stiffer, cg stops with "linesearch alpha is zero" at a force norm
+of 3 (the energy, 1e9, is too large for its line search to rank steps of that size); with stiff
+quartic bonds (``D = 1``, ``l0 = 1e-8``: ``c4 = 1e24``) it spends its whole evaluation budget
+and gets nowhere. So after every attempt lmpnet computes the residual itself (springs.py) and,
+if it is above ``ftol``, runs LAMMPS again from the best positions reached, with the same deck
+machinery (a data file of those positions; the boundary exactly where it was; the same tables):
+
+1. the same ``min_style`` again while an attempt lowers the force norm tenfold, and once after a
+   line-search failure (a restart resets cg's conjugacy);
+2. then ``hftn``;
+3. then ``fire`` with the time step of :func:`stable_timestep`, ``0.1 / sqrt(lambda)`` with
+   ``lambda`` a Gershgorin bound of the Hessian's largest eigenvalue (measured at contrast 1e6:
+   0.2 / sqrt(lambda) diverges, 0.05 / sqrt(lambda) is twice as slow, and
+   ``0.1 / sqrt(max c2)`` is 7 times too large). Fire uses forces only, so it also finishes
+   where splined energies (tables with very stiff bonds) derail the line searches.
+
+Measured on the 2900-node lattice at contrast 1e6 with ``ftol = 1e-5``: harmonic, cg 3 -> cg
+1.0 -> hftn 4e-3 -> hftn -> fire 1e-5 (6051 iterations in all, 3 s); quartic, cg 8.8 -> cg ->
+hftn 0.12 -> hftn 0.10 -> fire 1e-5 (18338 iterations, 11 s).
+
+Each attempt is capped at ``attempt_maxeval`` force evaluations (the paper's networks need fewer
+than 2000); ``maxiter``, ``maxeval`` and ``timeout`` are budgets for all attempts together, and
+nothing is retried once the budget is spent, the residual is at the round-off floor
+(:func:`lmpnet.relaxation.force_floor`), or 8 attempts were made. Attempts after the first run
+with ``etol = 0`` (they aim at ``ftol``). A LAMMPS error in the first attempt is raised; in a
+later one it is recorded and ends the recovery. Every attempt is recorded
+(``options["attempts"]``: min_style, why, iterations, evaluations, force_norm, stop_reason,
+timestep for fire), ``stop_reason`` lists them, iterations and evaluations add up, and the
+result is the attempt with the smallest residual. With a ``workdir``, attempt ``n >= 2`` runs
+in the subfolder ``attempt-n``; each folder runs unchanged with ``lmp -in relax.lmp``.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import shutil
 import tempfile
 import time
@@ -39,10 +72,29 @@ from lmpnet.errors import LammpsError, NetworkError, ParameterError
 from lmpnet.network import Network
 from lmpnet.springs import LAMMPS_STYLES, Springs
 
-__all__ = ["MIN_STYLES", "LammpsOptions", "evaluate", "relax", "run_deck", "write_relax_deck"]
+__all__ = [
+    "MIN_STYLES",
+    "LammpsOptions",
+    "evaluate",
+    "relax",
+    "run_deck",
+    "stable_timestep",
+    "write_relax_deck",
+]
 
 MIN_STYLES = ("cg", "hftn", "sd", "fire", "quickmin")
 LINE_SEARCHES = ("quadratic", "backtrack", "forcezero")
+DAMPED = ("fire", "quickmin")
+RECOVERY_STYLES = ("hftn", "fire")
+"""What recovery switches to, in order, after the requested min_style (module docstring)."""
+LINE_SEARCH_FAILURES = (
+    "linesearch alpha is zero",
+    "quadratic factors are zero",
+    "search direction is not downhill",
+)
+PROGRESS = 10.0  # an attempt that lowers the force norm this much is repeated
+MAX_ATTEMPTS = 8
+TIMESTEP_FACTOR = 0.1  # fire: dt = 0.1 / sqrt(lambda); 0.2 diverged (contrast 1e6), 0.05 slower
 DATA_FILE, TABLE_FILE, DECK_FILE, LOG_FILE = (
     "network.data",
     "springs.table",
@@ -59,7 +111,8 @@ class LammpsOptions:
         min_style: LAMMPS ``min_style``: cg (default, fastest here), hftn, sd, fire, quickmin.
         etol: ``minimize`` energy tolerance (0: off; a poor criterion, LAMMPS-NOTES.md).
         maxiter: ``minimize`` iteration limit.
-        maxeval: ``minimize`` force-evaluation limit.
+        maxeval: ``minimize`` force-evaluation limit (LAMMPS's fire and quickmin ignore it, so
+            lmpnet caps their iterations at it: one evaluation per iteration).
         line: line search of cg/sd (``min_modify line``).
         dmax: largest move of any atom in one line-search step (``min_modify dmax``).
         timestep: time step of the damped-dynamics styles fire and quickmin.
@@ -70,6 +123,13 @@ class LammpsOptions:
         stiffness_bins: bin the per-bond stiffness into at most this many types per coefficient.
         workdir: folder for the files and the log; default a temporary folder, removed after a
             successful run and kept (its path in the error) after a failed one.
+        recover: when an attempt stops with the residual (springs.py) above ``ftol``, try again
+            from the positions reached (module docstring); False: one LAMMPS run, as asked.
+        attempt_maxeval: force evaluations one attempt may use before the next is tried
+            (``recover=True`` only; ``maxeval`` stays the budget of all attempts together).
+        timeout: wall-time limit in seconds for all minimizations together (LAMMPS
+            ``timer timeout``; stop reason "walltime limit reached"); None: no limit. It cannot
+            interrupt a line search that loops on NaN (the timer is read between iterations).
     """
 
     min_style: str = "cg"
@@ -84,6 +144,9 @@ class LammpsOptions:
     table_max: float | None = None
     stiffness_bins: int | None = None
     workdir: str | Path | None = None
+    recover: bool = True
+    attempt_maxeval: int = 20_000
+    timeout: float | None = None
 
     def __post_init__(self) -> None:
         _choice("min_style", self.min_style, MIN_STYLES)
@@ -98,6 +161,11 @@ class LammpsOptions:
             _number("table_max", self.table_max, lo=0.0, lo_open=True)
         if self.stiffness_bins is not None:
             _integer("stiffness_bins", self.stiffness_bins, lo=1)
+        if not isinstance(self.recover, (bool, np.bool_)):
+            raise ParameterError(f"recover = {self.recover!r}; expected True or False")
+        _integer("attempt_maxeval", self.attempt_maxeval, lo=1)
+        if self.timeout is not None:
+            _number("timeout", self.timeout, lo=0.0, lo_open=True)
 
     @classmethod
     def from_kwargs(cls, options: dict) -> LammpsOptions:
@@ -197,14 +265,19 @@ def write_relax_deck(
             types.of_edge - 1
         ]
     deck.add("hold", skin=0.3, comm_cutoff=reach, thermo=0)
-    if minimize and options.min_style in ("fire", "quickmin"):
+    if minimize and options.min_style in DAMPED:
         deck.add("timestep", timestep=options.timestep)
+    timed = minimize and options.timeout is not None
+    if timed:
+        deck.add("timeout", label="relax", seconds=float(options.timeout))
     if minimize:
         deck.add(
             "minimize", label="relax", min_style=options.min_style, dmax=options.dmax,
             line=options.line, etol=float(options.etol), ftol=float(ftol),
             maxiter=options.maxiter, maxeval=options.maxeval,
         )  # fmt: skip
+    if timed:
+        deck.add("timeout", label="lifted", seconds="off")
     deck.add("output", label="relax")
     (folder / DECK_FILE).write_text(deck.text)
     written["deck"] = folder / DECK_FILE
@@ -276,51 +349,246 @@ def _lammps_extras(thermo: dict) -> dict:
     return {"pressure": np.array([[pxx, pxy], [pxy, pyy]]), "box": (thermo["Lx"], thermo["Ly"])}
 
 
-def relax(network: Network, springs: Springs, start: np.ndarray, *, ftol: float, **options) -> dict:
-    """Relax with LAMMPS ``minimize``; the engine half of :func:`lmpnet.relax`.
+def stable_timestep(springs: Springs, network: Network, positions: np.ndarray) -> float:
+    r"""A fire/quickmin time step for unit masses: ``0.1 / sqrt(lambda)``.
 
-    Options are the fields of :class:`LammpsOptions`. Returns the engine dict of
-    :func:`lmpnet.relaxation.relax` (positions, energy, bond_forces, iterations, ...).
+    ``lambda = 2 max_i sum_{b at i} kappa_b`` bounds the largest eigenvalue of the Hessian
+    (Gershgorin), with ``kappa_b = max(|e''|, |t / l|)`` at ``positions``. Velocity Verlet is
+    stable for ``dt sqrt(lambda_max) < 2``, and LAMMPS's fire grows ``dt`` up to ten times
+    (``tmax 10``), hence the factor 0.1 (measured: 0.2 diverges at stiffness contrast 1e6).
     """
-    opts = LammpsOptions.from_kwargs(options)
+    l = np.linalg.norm(springs.bond_vectors(positions), axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_over_l = np.where(l > 0, springs.bond_tension(l) / np.where(l > 0, l, 1.0), springs.c2)
+    kappa = np.maximum(np.abs(springs.bond_curvature(l)), np.abs(t_over_l))
+    row = np.zeros(network.n_nodes)
+    np.add.at(row, network.edges[:, 0], kappa)
+    np.add.at(row, network.edges[:, 1], kappa)
+    return float(TIMESTEP_FACTOR / np.sqrt(2.0 * row.max()))
+
+
+def _attempt(folder: Path, network, springs, start, ftol, opts) -> dict:
+    """One LAMMPS minimization from ``start`` in ``folder``: files written, run, read back."""
     timings = {}
     t = time.perf_counter()
-    own_folder = opts.workdir is None
-    folder = Path(tempfile.mkdtemp(prefix="lmpnet-")) if own_folder else Path(opts.workdir)
     written = write_relax_deck(folder, network, springs, start, ftol, opts)
     timings["write"] = time.perf_counter() - t
-
     t = time.perf_counter()
     thermo, log_text = run_deck(folder, written["deck"])
     timings["lammps"] = time.perf_counter() - t
-
     t = time.perf_counter()
     log = folder / LOG_FILE
     stats = read_minimize_stats(log_text)
     if not stats:
         raise LammpsError("the LAMMPS log has no minimization statistics", log=str(log))
     atoms, bonds = _read_outputs(folder, network, written, log)
+    bad = sorted(name for name, value in thermo.items() if not np.isfinite(value))
+    if bad:
+        raise LammpsError(f"LAMMPS returned non-finite {', '.join(bad)}", log=str(log))
     timings["parse"] = time.perf_counter() - t
+    return {
+        "written": written,
+        "thermo": thermo,
+        "log": log_text,
+        "stats": stats[-1],
+        "atoms": atoms,
+        "bonds": bonds,
+        "timings": timings,
+    }
+
+
+def _damped_hint(error: LammpsError, opts, springs, network, start) -> LammpsError:
+    """Add the stable time step to a LAMMPS error of fire/quickmin whose step was too large."""
+    if opts.min_style not in DAMPED:
+        return error
+    stable = stable_timestep(springs, network, start)
+    if opts.timestep <= 2 * stable:
+        return error
+    text = str(error).split("\n(LAMMPS log kept at", 1)[0]
+    return LammpsError(
+        f"{text}\n{opts.min_style} with timestep {opts.timestep:g} is likely unstable for the "
+        f"stiffest springs here: {stable:.3g} (0.1 / sqrt(largest Hessian eigenvalue bound)) "
+        "is stable",
+        log=error.log,
+    )
+
+
+def _next_style(attempts: list[dict], style: str, stop: str, progress: float) -> tuple:
+    """The min_style of the next attempt and why, or (None, reason) to stop."""
+    if progress >= PROGRESS:
+        return style, "restart (progress)"
+    restarted = any(a["min_style"] == style and a["why"].startswith("restart") for a in attempts)
+    if stop in LINE_SEARCH_FAILURES and not restarted:
+        return style, "restart (line search)"
+    tried = {a["min_style"] for a in attempts}
+    for candidate in RECOVERY_STYLES:
+        if candidate not in tried:
+            return candidate, "switch"
+    return None, "every recovery style was tried"
+
+
+def relax(network: Network, springs: Springs, start: np.ndarray, *, ftol: float, **options) -> dict:
+    """Relax with LAMMPS ``minimize``; the engine half of :func:`lmpnet.relax`.
+
+    Options are the fields of :class:`LammpsOptions`. With ``recover=True`` an attempt that
+    stops with the residual above ``ftol`` is followed by others (module docstring). Returns
+    the engine dict of :func:`lmpnet.relaxation.relax` (positions, energy, bond_forces,
+    iterations, ...), from the attempt with the smallest residual; ``options["attempts"]``
+    lists every attempt.
+    """
+    from lmpnet.relaxation import force_floor, interior_force
+
+    opts = LammpsOptions.from_kwargs(options)
+    own_folder = opts.workdir is None
+    folder = Path(tempfile.mkdtemp(prefix="lmpnet-")) if own_folder else Path(opts.workdir)
+    judged = None  # the springs the residual refers to (binned ones if binning)
+    attempts: list[dict] = []
+    logs: list[str] = []
+    timings = {"write": 0.0, "lammps": 0.0, "parse": 0.0}
+    best = None
+    x, style, why, note = start, opts.min_style, "requested", ""
+    used_iterations = used_evaluations = 0
+    lammps_seconds = 0.0
+    table_max = None
+    while True:
+        n = len(attempts) + 1
+        sub = folder if n == 1 else folder / f"attempt-{n}"
+        remaining_eval = opts.maxeval - used_evaluations
+        cap = min(remaining_eval, opts.attempt_maxeval) if opts.recover else remaining_eval
+        maxiter = opts.maxiter - used_iterations
+        if style in DAMPED:
+            maxiter = min(maxiter, cap)  # LAMMPS's fire and quickmin ignore maxeval
+        run_opts = dataclasses.replace(
+            opts,
+            min_style=style,
+            maxiter=maxiter,
+            maxeval=cap,
+            etol=opts.etol if n == 1 else 0.0,  # recovery aims at ftol alone
+            table_max=opts.table_max if n == 1 else table_max,  # the same tables throughout
+            timeout=None if opts.timeout is None else opts.timeout - lammps_seconds,
+        )
+        if n > 1 and style in DAMPED:
+            run_opts = dataclasses.replace(run_opts, timestep=stable_timestep(judged, network, x))
+        try:
+            out = _attempt(sub, network, springs, x, ftol, run_opts)
+        except LammpsError as error:
+            if n == 1:
+                raise _damped_hint(error, opts, springs, network, x) from error
+            message = str(error).split("\n(LAMMPS log kept at", 1)[0].splitlines()[0]
+            attempts.append(_record(n, run_opts, why, 0, 0, f"LAMMPS error: {message}", None))
+            log_path = sub / LOG_FILE
+            logs.append(log_path.read_text() if log_path.exists() else "")
+            note = "a recovery attempt failed"
+            break
+        for stage, seconds in out["timings"].items():
+            timings[stage] += seconds
+        lammps_seconds += out["timings"]["lammps"]
+        logs.append(out["log"])
+        written, stats = out["written"], out["stats"]
+        if judged is None:
+            types = written["types"]
+            judged = types.springs(network) if types.max_relative_error > 0 else springs
+            table_max = written["table_max"]
+            _, _, start_norm = interior_force(judged, network, start)
+            previous = start_norm
+        x_reached = out["atoms"]["positions"]
+        _, _, force_norm = interior_force(judged, network, x_reached)
+        used_iterations += stats.iterations
+        used_evaluations += stats.evaluations
+        attempts.append(
+            _record(n, run_opts, why, stats.iterations, stats.evaluations, stats.stop_reason,
+                    force_norm, folder=None if own_folder else str(sub))
+        )  # fmt: skip
+        out["force_norm"] = force_norm
+        if best is None or force_norm < best["force_norm"]:
+            best = out
+        if force_norm <= ftol or not opts.recover:
+            break
+        stop = stats.stop_reason
+        if used_iterations >= opts.maxiter or used_evaluations >= opts.maxeval:
+            break  # the caller's budget is spent: reported as it is
+        if stop == "walltime limit reached" or (
+            opts.timeout is not None and lammps_seconds >= opts.timeout
+        ):
+            break
+        floor = force_floor(judged, network, best["atoms"]["positions"])
+        if best["force_norm"] <= floor:
+            note = f"the residual is at the round-off floor (~{floor:.2g}): no further attempt"
+            break
+        if n >= MAX_ATTEMPTS:
+            note = f"{MAX_ATTEMPTS} attempts made"
+            break
+        progress = previous / force_norm if force_norm > 0 else np.inf
+        style, why = _next_style(attempts, style, stop, progress)
+        if style is None:
+            note = why
+            break
+        previous = min(previous, force_norm)
+        x = best["atoms"]["positions"]  # never restart from a worse point
+
     if own_folder:
         shutil.rmtree(folder, ignore_errors=True)
+    written, thermo, bonds = best["written"], best["thermo"], best["bonds"]
     used = asdict(opts) | {"bond_style": written["style"], "n_bond_types": written["types"].n_types}
     used["stiffness_binning_error"] = written["types"].max_relative_error
     used["workdir"] = None if own_folder else str(folder)
     if written["table_max"] is not None:
         used["table_max"] = written["table_max"]
         used["table_energy_error_bound"] = float(written["table_error"].sum())
-    last = stats[-1]
+    used["attempts"] = attempts
     types = written["types"]
     return {
         "simulated": types.springs(network) if types.max_relative_error > 0 else None,
-        "positions": atoms["positions"],
+        "positions": best["atoms"]["positions"],
         "energy": thermo["PotEng"],
         "bond_forces": bonds["tensions"],
         "extras": {"lammps": _lammps_extras(thermo), "force_vectors": bonds["force_vectors"]},
-        "iterations": last.iterations,
-        "evaluations": last.evaluations,
-        "stop_reason": last.stop_reason,
+        "iterations": used_iterations,
+        "evaluations": used_evaluations,
+        "stop_reason": _stop_reason(attempts, note, used, best["force_norm"] <= ftol),
         "timings": timings,
         "options": used,
-        "log": log_text,
+        "log": logs[0] if len(logs) == 1 else "\n".join(
+            f"# ===== lmpnet attempt {a['attempt']}: {a['min_style']} ({a['why']}) =====\n{text}"
+            for a, text in zip(attempts, logs, strict=True)
+        ),
+    }  # fmt: skip
+
+
+def _record(n, opts, why, iterations, evaluations, stop, force_norm, folder=None) -> dict:
+    record = {
+        "attempt": n,
+        "min_style": opts.min_style,
+        "why": why,
+        "iterations": int(iterations),
+        "evaluations": int(evaluations),
+        "force_norm": None if force_norm is None else float(force_norm),
+        "stop_reason": stop,
+        "maxeval": opts.maxeval,
+        "folder": folder,
     }
+    if opts.min_style in DAMPED:
+        record["timestep"] = float(opts.timestep)
+    return record
+
+
+def _stop_reason(attempts: list[dict], note: str, used: dict, converged: bool) -> str:
+    """LAMMPS's stop reason; with several attempts, each one's, in order; and what may help."""
+    if len(attempts) == 1:
+        text = attempts[0]["stop_reason"]
+    else:
+        text = "; ".join(
+            f"{a['min_style']} ({a['why']}): {a['stop_reason']}"
+            + (f", {a['iterations']} iterations, |F|_2 {a['force_norm']:.3g}"
+               if a["force_norm"] is not None else "")
+            for a in attempts
+        )  # fmt: skip
+    if note:
+        text += f"; {note}"
+    if "table_energy_error_bound" in used and not converged:
+        # Splined energies that disagree with the (exact) forces derail line searches.
+        text += (
+            f"; bond_style table: energy spline error up to {used['table_energy_error_bound']:.3g}"
+            " (class2 and harmonic are exact)"
+        )
+    return text
