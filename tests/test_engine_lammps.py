@@ -199,3 +199,19 @@ def test_workdir_keeps_files_and_log(networks, tmp_path):
         assert (tmp_path / name).exists(), name
     assert "Minimization stats" in result.log
     assert result.options["workdir"] == str(tmp_path)
+
+
+def test_per_bond_output_only_when_asked(networks, tmp_path):
+    net = networks["III"]
+    lean = lmpnet.relax(net, "quartic", per_bond=False, workdir=tmp_path / "lean")
+    full = lmpnet.relax(net, "quartic", workdir=tmp_path / "full")
+    deck = (tmp_path / "lean" / "relax.lmp").read_text()
+    assert "bond/local" not in deck and "property/local" not in deck and "local ${dir}" not in deck
+    assert not (tmp_path / "lean" / "relax.bonds").exists()
+    assert "bond/local" in (tmp_path / "full" / "relax.lmp").read_text()
+    assert "force_vectors" not in lean.extras and "force_vectors" in full.extras
+    # Same minimization; tensions from springs.py equal LAMMPS's own to round-off.
+    np.testing.assert_array_equal(lean.positions, full.positions)
+    np.testing.assert_allclose(
+        lean.bond_forces, full.bond_forces, rtol=0, atol=1e-12 * np.abs(full.bond_forces).max()
+    )

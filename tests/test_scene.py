@@ -478,12 +478,6 @@ def test_sheared_deck_has_the_same_commands_as_the_relax_deck(tmp_path):
     assert any("bond/local" in c for c in sheared)  # the stress reads the per-bond forces
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason="engine option per_bond pending: LammpsOptions.per_bond (default True) leaving out "
-    "compute bond/local, compute property/local and the local write_dump",
-)
 def test_relax_deck_has_no_per_bond_output_unless_a_measure_needs_it(tmp_path):
     scene = load_scene(scene_text(["lengths", "pores"]))
     p = plan(scene)

@@ -123,6 +123,9 @@ class LammpsOptions:
         stiffness_bins: bin the per-bond stiffness into at most this many types per coefficient.
         workdir: folder for the files and the log; default a temporary folder, removed after a
             successful run and kept (its path in the error) after a failed one.
+        per_bond: write and read LAMMPS's per-bond output (``compute bond/local`` and a local
+            dump: lengths, forces, force vectors, energies). False leaves those commands out of
+            the deck; ``Relaxed.bond_forces`` then come from springs.py at LAMMPS's positions.
         recover: when an attempt stops with the residual (springs.py) above ``ftol``, try again
             from the positions reached (module docstring); False: one LAMMPS run, as asked.
         attempt_maxeval: force evaluations one attempt may use before the next is tried
@@ -144,6 +147,7 @@ class LammpsOptions:
     table_max: float | None = None
     stiffness_bins: int | None = None
     workdir: str | Path | None = None
+    per_bond: bool = True
     recover: bool = True
     attempt_maxeval: int = 20_000
     timeout: float | None = None
@@ -161,8 +165,9 @@ class LammpsOptions:
             _number("table_max", self.table_max, lo=0.0, lo_open=True)
         if self.stiffness_bins is not None:
             _integer("stiffness_bins", self.stiffness_bins, lo=1)
-        if not isinstance(self.recover, (bool, np.bool_)):
-            raise ParameterError(f"recover = {self.recover!r}; expected True or False")
+        for name in ("per_bond", "recover"):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):
+                raise ParameterError(f"{name} = {getattr(self, name)!r}; expected True or False")
         _integer("attempt_maxeval", self.attempt_maxeval, lo=1)
         if self.timeout is not None:
             _number("timeout", self.timeout, lo=0.0, lo_open=True)
@@ -278,7 +283,11 @@ def write_relax_deck(
         )  # fmt: skip
     if timed:
         deck.add("timeout", label="lifted", seconds="off")
+    if options.per_bond:
+        deck.add("bond_computes", label="relax")
     deck.add("output", label="relax")
+    if options.per_bond:
+        deck.add("bond_dump", label="relax")
     (folder / DECK_FILE).write_text(deck.text)
     written["deck"] = folder / DECK_FILE
     return written
@@ -307,15 +316,23 @@ def run_deck(folder: str | Path, deck: str | Path) -> tuple[dict, str]:
     return thermo, log.read_text()
 
 
-def _read_outputs(folder: Path, network: Network, written: dict, log: Path) -> tuple[dict, dict]:
+def _read_outputs(
+    folder: Path, network: Network, written: dict, log: Path, per_bond: bool = True
+) -> tuple[dict, dict | None]:
+    """The atoms dump and (``per_bond``) the bond dump; non-finite values or a table overrun
+    (lengths from the dumped positions) are errors."""
     atoms = read_atoms(folder / "relax.atoms", network.n_nodes)
-    bonds = read_bonds(folder / "relax.bonds", network.edges)
-    for name, value in (("positions", atoms["positions"]), ("bond forces", bonds["tensions"])):
+    bonds = read_bonds(folder / "relax.bonds", network.edges) if per_bond else None
+    checks = [("positions", atoms["positions"])]
+    if bonds is not None:
+        checks.append(("bond forces", bonds["tensions"]))
+    for name, value in checks:
         if not np.isfinite(value).all():
             raise LammpsError(f"LAMMPS returned non-finite {name}", log=str(log))
-    if written["table_max"] is not None and bonds["lengths"].max() >= written["table_max"]:
+    longest = network.lengths(atoms["positions"]).max()
+    if written["table_max"] is not None and longest >= written["table_max"]:
         raise LammpsError(
-            f"a bond reached {bonds['lengths'].max():.6g} >= table_max {written['table_max']:.6g}"
+            f"a bond reached {longest:.6g} >= table_max {written['table_max']:.6g}"
             ": LAMMPS read past its table; raise table_max",
             log=str(log),
         )
@@ -328,7 +345,7 @@ def evaluate(network: Network, springs: Springs, positions: np.ndarray, **option
     Returns ``energy``, ``forces (N, 2)`` (held nodes read 0: ``fix setforce``), and the per-bond
     ``lengths``, ``vectors``, ``tensions``, ``energies`` of :func:`output.read_bonds`.
     """
-    opts = LammpsOptions.from_kwargs(options)
+    opts = LammpsOptions.from_kwargs({**options, "per_bond": True})  # per-bond data is the point
     with tempfile.TemporaryDirectory(prefix="lmpnet-") as tmp:
         folder = Path(opts.workdir) if opts.workdir is not None else Path(tmp)
         written = write_relax_deck(folder, network, springs, positions, 1.0, opts, minimize=False)
@@ -381,7 +398,7 @@ def _attempt(folder: Path, network, springs, start, ftol, opts) -> dict:
     stats = read_minimize_stats(log_text)
     if not stats:
         raise LammpsError("the LAMMPS log has no minimization statistics", log=str(log))
-    atoms, bonds = _read_outputs(folder, network, written, log)
+    atoms, bonds = _read_outputs(folder, network, written, log, opts.per_bond)
     bad = sorted(name for name, value in thermo.items() if not np.isfinite(value))
     if bad:
         raise LammpsError(f"LAMMPS returned non-finite {', '.join(bad)}", log=str(log))
@@ -541,8 +558,10 @@ def relax(network: Network, springs: Springs, start: np.ndarray, *, ftol: float,
         "simulated": types.springs(network) if types.max_relative_error > 0 else None,
         "positions": best["atoms"]["positions"],
         "energy": thermo["PotEng"],
-        "bond_forces": bonds["tensions"],
-        "extras": {"lammps": _lammps_extras(thermo), "force_vectors": bonds["force_vectors"]},
+        # Without per-bond output, relaxation.relax takes the tensions from springs.py.
+        "bond_forces": None if bonds is None else bonds["tensions"],
+        "extras": {"lammps": _lammps_extras(thermo)}
+        | ({} if bonds is None else {"force_vectors": bonds["force_vectors"]}),
         "iterations": used_iterations,
         "evaluations": used_evaluations,
         "stop_reason": _stop_reason(attempts, note, used, best["force_norm"] <= ftol),
