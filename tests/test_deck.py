@@ -179,3 +179,23 @@ def test_timestep_only_for_damped_dynamics(small, tmp_path, min_style, timestep)
     if timestep:
         assert "timestep        0.01" in (tmp_path / "relax.lmp").read_text()
         assert commands.index("timestep") < commands.index("minimize")
+
+
+def test_templates_are_found_from_a_source_checkout(tmp_path):
+    # `python -c` in the repository root imports the source tree, where lmpnet.templates is
+    # not a package (the wheel maps templates/ onto it): the repository's folder is used.
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    code = (
+        "import lmpnet, sys; from lmpnet.engines.lammps.deck import render, template_folder; "
+        "print(lmpnet.__file__); print(template_folder()); render('timestep', timestep=0.1)"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], cwd=root, capture_output=True, text=True, check=True
+    )
+    lines = done.stdout.splitlines()
+    assert lines[0].startswith(str(root))  # the source tree was imported
+    assert Path(lines[1]).name == "templates"

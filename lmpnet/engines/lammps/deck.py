@@ -10,15 +10,17 @@ variable (the folder of the data file, ``.`` by default) is left for LAMMPS to e
 
 from __future__ import annotations
 
+import functools
 import re
 import string
 from importlib import resources
+from pathlib import Path
 
 import numpy as np
 
 from lmpnet.errors import ParameterError
 
-__all__ = ["Deck", "render"]
+__all__ = ["Deck", "render", "template_folder"]
 
 _TOKEN = re.compile(r"^[A-Za-z0-9_.\-]+$")
 
@@ -46,9 +48,20 @@ def _format(name: str, value) -> str:
     )
 
 
+@functools.cache
+def template_folder():
+    """Where the templates are: the installed package ``lmpnet.templates``, or, when lmpnet is
+    imported from a source checkout (the repository on ``sys.path``, e.g. ``python -c`` in its
+    root), the repository's own ``templates/`` folder, which the wheel ships as that package."""
+    try:
+        return resources.files("lmpnet.templates")
+    except ModuleNotFoundError:
+        return Path(__file__).resolve().parents[3] / "templates"
+
+
 def render(block: str, **values) -> str:
     """One template block with its placeholders filled; every placeholder must be given."""
-    source = resources.files("lmpnet.templates").joinpath(f"{block}.lmp").read_text()
+    source = template_folder().joinpath(f"{block}.lmp").read_text()
     template = _Template(source)
     needed = {m.group("named") or m.group("braced") for m in template.pattern.finditer(source)}
     needed.discard(None)
