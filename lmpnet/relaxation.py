@@ -116,12 +116,16 @@ class Relaxed:
 
     @property
     def error_bound(self) -> float:
-        """Rigorous bound on ``||x - x*||_2`` (so on every node's error): ``force_norm / mu``.
+        """Bound on ``||x - x*||_2`` (so on every node's error): ``(force_norm + floor) / mu``.
 
         ``mu`` is the strong-convexity modulus of :meth:`lmpnet.springs.Springs.convexity`
-        (one sparse eigenvalue; NaN when rest lengths are non-zero).
+        (one sparse eigenvalue; NaN when rest lengths are non-zero). The measured force norm
+        itself carries round-off, up to :attr:`force_floor`, which is added: without it the
+        bound was exceeded by 0.06 % in 3 of 355 benchmark runs (FIRE, whose residual lies in
+        the softest mode, where the bound is attained).
         """
-        return self.force_norm / self.springs.convexity(self.network.interior)
+        mu = self.springs.convexity(self.network.interior)
+        return (self.force_norm + self.force_floor) / mu
 
     @property
     def force_floor(self) -> float:

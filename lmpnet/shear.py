@@ -146,6 +146,9 @@ class ShearModulus:
         error_bound: bound on ``|mu - mu_exact-difference|`` from the solvers' residuals:
             ``(|dsigma/dx| eps)_+ + (|dsigma/dx| eps)_-`` over ``2 g``, with ``eps`` each state's
             :attr:`~lmpnet.relaxation.Relaxed.error_bound` (first order; NaN if ``lt != 0``).
+            It bounds the solvers' error only, not the round-off of summing the stress
+            (~1e-13 relative, which dominates for the harmonic law, where the solver term is
+            ~1e-20).
     """
 
     mu: float
