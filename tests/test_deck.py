@@ -14,15 +14,10 @@ import numpy as np
 import pytest
 
 import lmpnet
-from lmpnet.engines.lammps.deck import Deck, render
+from lmpnet.engines.lammps.deck import COMMANDS, Deck, render
 
 # Every command lmpnet's decks may use; nothing that runs programs or reads other inputs.
-ALLOWED = {
-    "variable", "units", "dimension", "boundary", "atom_style", "atom_modify", "bond_style",
-    "read_data", "bond_coeff", "neighbor", "neigh_modify", "comm_modify", "group", "fix",
-    "thermo_style", "thermo_modify", "thermo", "timestep", "min_style", "min_modify",
-    "minimize", "compute", "run", "write_dump", "uncompute",
-}  # fmt: skip
+ALLOWED = COMMANDS
 
 
 def _value(text: str) -> str:

@@ -26,6 +26,7 @@ import lmpnet
 import lmpnet.scene
 from lmpnet.engines.lammps import engine as lammps_engine
 from lmpnet.engines.lammps import library
+from lmpnet.engines.lammps.deck import COMMANDS
 from lmpnet.engines.lammps.engine import LINE_SEARCHES, MIN_STYLES
 from lmpnet.errors import ConvergenceError, ParameterError
 from lmpnet.generate import CLASSES
@@ -410,12 +411,7 @@ def test_a_realization_that_does_not_converge_names_seed_and_stage():
 
 # -- the decks of a scene: only the commands of the effects switched on --------------------------
 
-ALLOWED = {
-    "variable", "units", "dimension", "boundary", "atom_style", "atom_modify", "bond_style",
-    "read_data", "bond_coeff", "neighbor", "neigh_modify", "comm_modify", "group", "fix",
-    "thermo_style", "thermo_modify", "thermo", "timestep", "min_style", "min_modify",
-    "minimize", "compute", "run", "write_dump", "uncompute",
-}  # fmt: skip
+ALLOWED = COMMANDS
 SHEAR_COMMANDS = ("displace_atoms", "change_box", "deform", "velocity", "fix move")
 
 

@@ -20,9 +20,18 @@ import numpy as np
 
 from lmpnet.errors import ParameterError
 
-__all__ = ["Deck", "render", "template_folder"]
+__all__ = ["COMMANDS", "Deck", "render", "template_folder"]
 
 _TOKEN = re.compile(r"^[A-Za-z0-9_.\-]+$")
+
+COMMANDS = frozenset({
+    "variable", "units", "dimension", "boundary", "atom_style", "atom_modify", "bond_style",
+    "read_data", "bond_coeff", "neighbor", "neigh_modify", "comm_modify", "group", "fix",
+    "thermo_style", "thermo_modify", "thermo", "timestep", "timer", "min_style", "min_modify",
+    "minimize", "compute", "run", "write_dump", "uncompute",
+})  # fmt: skip
+"""Every LAMMPS command a deck of lmpnet may hold: nothing that runs programs (``shell``,
+``python``) or reads other input (``include``, ``jump``). :meth:`Deck.add` enforces it."""
 
 
 class _Template(string.Template):
@@ -78,7 +87,12 @@ class Deck:
         self.blocks: list[str] = []
 
     def add(self, block: str, **values) -> Deck:
-        self.blocks.append(render(block, **values))
+        text = render(block, **values)
+        for line in text.splitlines():
+            words = line.split("#", 1)[0].split()
+            if words and words[0] not in COMMANDS:
+                raise ParameterError(f"template {block}.lmp uses {words[0]!r}, not in COMMANDS")
+        self.blocks.append(text)
         return self
 
     @property
