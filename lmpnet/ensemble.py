@@ -9,7 +9,7 @@ size) and come back in the order of the tasks, whatever order they finish in. Ea
 depends on its seed only, so the same seeds give the same results bit for bit, in one process
 or many.
 
-Limits, for now: results are returned in memory, and only local cores are used.
+Results are returned in memory; for a results store, resume and Dask clusters see :mod:`lmpnet.run`.
 """
 
 from __future__ import annotations
