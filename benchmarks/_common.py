@@ -113,6 +113,35 @@ def _json_default(value):
     return str(value)
 
 
+def calibrate(repeats: int = 5) -> dict:
+    """A fixed workload, timed at the start and end of a run, to compare machines and loads.
+
+    ``lmpnet.relax`` of the class I network (seed 1, 2900 nodes), harmonic law, LAMMPS cg,
+    ftol 1e-10, one LAMMPS run: the median of ``repeats`` (wall and CPU seconds). Wall time on a
+    shared (virtual) machine and even CPU time (steal) vary with the load; scale by this.
+    """
+    import lmpnet
+
+    net = lmpnet.make_network("I", seed=1)
+    runs = [timed(lmpnet.relax, net, "harmonic", ftol=1e-10, recover=False) for _ in range(repeats)]
+    return {
+        "wall": median(r[1] for r in runs),
+        "cpu": median(r[2] for r in runs),
+        "load": load_average(),
+    }
+
+
+def calibration_text(meta: dict) -> str:
+    start, end = meta.get("calibration_start"), meta.get("calibration_end")
+    if not start or not end:
+        return ""
+    return (
+        "Calibration (class I harmonic, LAMMPS cg, ftol 1e-10, one relax, median of 5): "
+        f"{start['wall']:.3f} s wall / {start['cpu']:.3f} s CPU at the start, "
+        f"{end['wall']:.3f} s / {end['cpu']:.3f} s at the end."
+    )
+
+
 def load_average() -> float:
     return os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
 

@@ -89,9 +89,9 @@ FULL = {
     "size": {},
     "ftols": (1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-10),
     "sd_ftols": (1e-2, 1e-4, 1e-6),
-    "etols": (1e-4, 1e-6, 1e-8, 1e-10, 1e-12),
+    "etols": (1e-4, 1e-8, 1e-12),
     "fire_timesteps": (0.005, 0.01, 0.02, 0.05, 0.1, 0.2),
-    "table_points": (100, 300, 1000, 2000, 10000),
+    "table_points": (100, 1000, 2000, 10000),
     "bins": (16, 64, 256, 1024, 4096),
     "table_bins": (16, 64),
     "reference_ftols": (1e-2, 1e-4, 1e-6, 1e-8, 1e-10),
@@ -208,6 +208,15 @@ def _relative(a: float, b: float) -> float:
     return abs(a - b) / abs(b) if b else abs(a - b)
 
 
+def _failure(error: Exception) -> str:
+    """LAMMPS's message and lmpnet's hint, without the links and the kept log's path."""
+    lines = [
+        line for line in str(error).splitlines()
+        if line and not line.startswith(("For more information", "(LAMMPS log kept"))
+    ]  # fmt: skip
+    return " ".join(lines)[:300]
+
+
 def _refusal(error: Exception) -> str:
     """The gist of lmpnet's refusal: its first clause."""
     return str(error).split(";")[0].split(":")[0].split(" (")[0][:150]
@@ -276,7 +285,7 @@ def measure_case(kind: str, law: str, grid: dict, log=print) -> dict:
                 rec.update(status="refused", message=_refusal(error))
                 continue
             except (LammpsError, ConvergenceError) as error:
-                rec.update(status="failed", message=str(error).splitlines()[0][:160])
+                rec.update(status="failed", message=_failure(error))
                 continue
             rec["wall_times"].append(t)
             rec["cpu_times"].append(cpu)
@@ -315,7 +324,7 @@ def measure_case(kind: str, law: str, grid: dict, log=print) -> dict:
                     shear_modulus, r, gamma=GAMMA, ftol=c.ftol, strict=False, **c.options
                 )
             except (LammpsError, ConvergenceError) as error:
-                rec.update(modulus_message=str(error).splitlines()[0][:160])
+                rec.update(modulus_message=_failure(error))
                 continue
             rec["modulus_wall_times"].append(t + tm)
             rec["modulus_cpu_times"].append(cpu + cpu_m)
@@ -661,7 +670,8 @@ def write_markdown(path: Path, cases: list[dict], meta: dict) -> dict[str, list[
         f"setting (the fire timestep scan: 1), times are medians; the whole run took "
         f"{meta['seconds']:.0f} s wall, {meta.get('cpu_seconds', math.nan):.0f} s CPU. "
         f"Spread of the repeats, (max - min) / median, median over settings: "
-        f"{spread(cases, 'wall'):.0%} (wall), {spread(cases, 'cpu'):.0%} (CPU).",
+        f"{spread(cases, 'wall'):.0%} (wall), {spread(cases, 'cpu'):.0%} (CPU). "
+        + _common.calibration_text(meta),
         "",
         "Errors against the reference engine at ftol 1e-11. *wall*, *CPU*: one `lmpnet.relax` "
         "call (CPU: this process's CPU time, LAMMPS included; on an idle core it is the wall "
@@ -849,6 +859,7 @@ def main(argv=None) -> int:
             "date": time.strftime("%Y-%m-%d %H:%M"),
             "grid": grid,
         }
+        meta["calibration_start"] = _common.calibrate()
         t0, c0 = time.perf_counter(), time.process_time()
         cases = []
         for kind in args.classes:
@@ -858,6 +869,7 @@ def main(argv=None) -> int:
         meta["seconds"] = time.perf_counter() - t0
         meta["cpu_seconds"] = time.process_time() - c0
         meta["load_end"] = _common.load_average()
+        meta["calibration_end"] = _common.calibrate()
         save_json(out / "accuracy_vs_time.json", {"meta": meta, "cases": cases})
     aggregated = write_markdown(out / "accuracy_vs_time.md", cases, meta)
     plot_summary(out / "accuracy_vs_time.png", aggregated, "wall")

@@ -192,7 +192,7 @@ def write_markdown(path: Path, rows: list[dict], meta: dict) -> None:
         f"{meta['date']} ({meta['machine']}; load average at the end {meta['load_end']:.2f}). "
         f"Class I, seed {SEED}, LAMMPS defaults (cg, ftol {FTOL:g}, harmonic / class2 bonds); "
         f"seconds of wall time, median of {meta['repeats']} runs (percent of the column's total). "
-        f"The whole run took {meta['seconds']:.0f} s.",
+        f"The whole run took {meta['seconds']:.0f} s. " + _common.calibration_text(meta),
         "",
         "*LAMMPS set-up + output* is `timings['lammps']` minus LAMMPS's `Loop time` (the "
         "minimization loop, *minimize*): instance creation, `read_data`, `init`, and the two "
@@ -231,8 +231,9 @@ def plot(path: Path, rows: list[dict]) -> None:
         ax.set_xlim(0, 1.15 * max(sum(r["stages"].values()) for r in group))
         ax.set_xlabel("wall time (s), median")
         ax.set_title(f"class I, {n} nodes, {group[0]['n_edges']} springs", fontsize=10)
-    axes[0, 0].legend(fontsize=7, ncol=3, loc="lower right", bbox_to_anchor=(1.0, 1.12))
-    fig.tight_layout()
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="upper center", ncol=len(STAGES), fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, 0, 1, 0.9))
     fig.savefig(path, dpi=100)
     plt.close(fig)
 
@@ -257,10 +258,12 @@ def main(argv=None) -> int:
             "machine": _common.machine(),
             "date": time.strftime("%Y-%m-%d %H:%M"),
         }
+        meta["calibration_start"] = _common.calibrate()
         t0 = time.perf_counter()
         rows = measure(SIZES["quick" if args.quick else "full"], repeats)
         meta["seconds"] = time.perf_counter() - t0
         meta["load_end"] = _common.load_average()
+        meta["calibration_end"] = _common.calibrate()
         save_json(out / "stage_breakdown.json", {"meta": meta, "rows": rows})
     write_markdown(out / "stage_breakdown.md", rows, meta)
     plot(out / "stage_breakdown.png", rows)
