@@ -114,21 +114,34 @@ def lammps_stress(state: Relaxed) -> np.ndarray:
     return -state.extras["lammps"]["pressure"] * lx * ly / state.network.area
 
 
-def _stress_sensitivity(state: Relaxed) -> float:
-    """``|d sigma_xy / d x_interior|_2`` for zero rest lengths (NaN otherwise).
+def _stress_error(state: Relaxed) -> float:
+    r"""Bound on ``|sigma_xy(state) - sigma_xy(exact equilibrium)|`` for zero rest lengths.
 
-    With ``t/l = c2 + c4 l^2``, ``d(t/l r_x r_y)/dr = (t/l) (r_y, r_x) + 2 c4 r_x r_y r``.
+    With ``delta = state.error_bound`` (the positions' rigorous bound) the sum of
+
+    - first order, ``|d sigma_xy / d x_interior|_2 delta``: with ``t/l = c2 + c4 l^2``,
+      ``d(t/l r_x r_y)/dr = (t/l) (r_y, r_x) + 2 c4 r_x r_y r``;
+    - second order of the ``c2`` part, exact for the harmonic law:
+      ``|sum_b c2 dr_x dr_y| / A <= max(c2) d_max delta^2 / A`` (``d_max`` the largest degree;
+      it matters where the first order vanishes, as in an affinely sheared harmonic network);
+    - the round-off of the stress sum, ``E eps sum_b |t_b r_x r_y / l_b| / A``.
+
+    NaN if any rest length is non-zero (the relaxed energy is then not strongly convex).
     """
-    springs = state.springs
+    springs, network = state.springs, state.network
     if np.any(springs.lt != 0):
         return float("nan")
     r = state.bond_vectors
     g = springs.c2 + springs.c4 * state.bond_lengths**2
     v = g[:, None] * r[:, ::-1] + (2.0 * springs.c4 * r[:, 0] * r[:, 1])[:, None] * r
-    grad = np.zeros((state.network.n_nodes, 2))
-    np.add.at(grad, state.network.edges[:, 1], v)
-    np.add.at(grad, state.network.edges[:, 0], -v)
-    return float(np.linalg.norm(grad[state.network.interior]) / state.network.area)
+    grad = np.zeros((network.n_nodes, 2))
+    np.add.at(grad, network.edges[:, 1], v)
+    np.add.at(grad, network.edges[:, 0], -v)
+    delta = state.error_bound
+    first = np.linalg.norm(grad[network.interior]) * delta
+    second = springs.c2.max() * network.degree.max() * delta**2
+    roundoff = network.n_edges * np.finfo(float).eps * np.abs(g * r[:, 0] * r[:, 1]).sum()
+    return float((first + second + roundoff) / network.area)
 
 
 @dataclass(frozen=True, eq=False)
@@ -143,12 +156,12 @@ class ShearModulus:
         stress_plus, stress_minus: ``(2, 2)`` stresses at ``+g`` and ``-g``.
         relaxed: the unsheared relaxed state.
         sheared: the two sheared states ``(+g, -g)``.
-        error_bound: bound on ``|mu - mu_exact-difference|`` from the solvers' residuals:
-            ``(|dsigma/dx| eps)_+ + (|dsigma/dx| eps)_-`` over ``2 g``, with ``eps`` each state's
-            :attr:`~lmpnet.relaxation.Relaxed.error_bound` (first order; NaN if ``lt != 0``).
-            It bounds the solvers' error only, not the round-off of summing the stress
-            (~1e-13 relative, which dominates for the harmonic law, where the solver term is
-            ~1e-20).
+        error_bound: bound on ``|mu - mu_exact-difference|``: the two sheared stresses' error
+            bounds (``_stress_error``: each state's
+            :attr:`~lmpnet.relaxation.Relaxed.error_bound` propagated to first order, plus the
+            second order of the ``c2`` part and the round-off of the stress sum) over ``2 g``.
+            NaN if ``lt != 0``. For the harmonic law the round-off term dominates (the sheared
+            states are affine equilibria, so the first order vanishes).
     """
 
     mu: float
@@ -208,7 +221,7 @@ def shear_modulus(
     s_plus, s_minus = stress(plus, average), stress(minus, average)
     mu = (s_plus[0, 1] - s_minus[0, 1]) / (2.0 * gamma)
     scale = relaxed.network.area / relaxed.bond_lengths.sum() if average != "virial" else 1.0
-    error = sum(_stress_sensitivity(s) * s.error_bound for s in (plus, minus)) * scale / (2 * gamma)
+    error = sum(_stress_error(s) for s in (plus, minus)) * scale / (2 * gamma)
     mu0 = np.sqrt(3.0) * float(np.mean(relaxed.network.k)) / 4.0
     return ShearModulus(
         mu=float(mu),

@@ -95,14 +95,15 @@ def _mixed_network() -> lmpnet.Network:
 
 
 @pytest.mark.parametrize(("law", "style"), EXACT)
-def test_type_numbering_is_lexicographic(tmp_path, law, style):
+def test_types_are_numbered_by_first_use(tmp_path, law, style):
     net = _mixed_network()
     springs = Springs.of(net, law)
     types = bond_types(springs, style)
     assert types.n_types == 9
     rows = np.column_stack([types.c2, types.c4, types.lt])
-    # Strictly increasing in (c2, c4, lt): type 1 is the smallest row, no two types are equal.
-    np.testing.assert_array_equal(np.lexsort(rows.T[::-1]), np.arange(types.n_types))
+    # Type t + 1 first appears after type t along the edges; no two types are equal.
+    first = [int(np.flatnonzero(types.of_edge == t)[0]) for t in range(1, types.n_types + 1)]
+    assert first == sorted(first) and first[0] == 0
     assert len(np.unique(rows, axis=0)) == types.n_types
     simulated = types.springs(net)
     for name in ("c2", "c4", "lt"):

@@ -7,9 +7,11 @@ Layout (``atom_style bond``, 2D, full ``%.17g`` precision)::
     Bond Coeffs # STYLE type coefficients...                    (harmonic and class2 only)
 
 Atom type 1 is an interior node, type 2 a held (boundary) node. Bond types are the distinct
-coefficient rows of :meth:`lmpnet.springs.Springs.lammps_coefficients`, numbered in
-lexicographic order of the rows (deterministic), or, with ``stiffness_bins``, log-spaced bins
-of the stiffness (see :func:`bond_types`).
+coefficient rows of :meth:`lmpnet.springs.Springs.lammps_coefficients`, or, with
+``stiffness_bins``, log-spaced bins of the stiffness (see :func:`bond_types`). Types are numbered
+in the order the edges first use them (deterministic): with one type per bond, bond ``b`` then
+reads the coefficients of type ``b + 1``, and the force loop walks the coefficient arrays in
+order instead of at random (measured: 3x faster bond forces at 3e5 bonds).
 """
 
 from __future__ import annotations
@@ -84,7 +86,9 @@ def bond_types(springs: Springs, style: str, stiffness_bins: int | None = None) 
     values = np.column_stack([springs.c2, springs.c4, springs.lt])
     if stiffness_bins is None:
         rows, of_edge = np.unique(values, axis=0, return_inverse=True)
-        return BondTypes(style, of_edge.ravel() + 1, rows[:, 0], rows[:, 1], rows[:, 2])
+        of_edge, order = _first_use(of_edge.ravel(), len(rows))
+        rows = rows[order]
+        return BondTypes(style, of_edge + 1, rows[:, 0], rows[:, 1], rows[:, 2])
     if isinstance(stiffness_bins, bool) or not isinstance(stiffness_bins, (int, np.integer)):
         raise ParameterError(f"stiffness_bins = {stiffness_bins!r}; expected an integer >= 1")
     if stiffness_bins < 1:
@@ -97,7 +101,7 @@ def bond_types(springs: Springs, style: str, stiffness_bins: int | None = None) 
             width = (hi - lo) / stiffness_bins if hi > lo else 1.0
             keys.append(np.minimum(((logc - lo) / width).astype(np.int64), stiffness_bins - 1))
     _, of_edge = np.unique(np.column_stack(keys), axis=0, return_inverse=True)
-    of_edge = of_edge.ravel()
+    of_edge, _ = _first_use(of_edge.ravel(), of_edge.max() + 1)
     n_types = of_edge.max() + 1
     count = np.bincount(of_edge, minlength=n_types)
 
@@ -111,14 +115,22 @@ def bond_types(springs: Springs, style: str, stiffness_bins: int | None = None) 
     lt[of_edge] = springs.lt
     errors = [np.abs(c[of_edge] / orig - 1) for c, orig in ((c2, springs.c2), (c4, springs.c4))
               if np.any(orig > 0)]  # fmt: skip
-    # Renumber types in lexicographic order of their coefficients, as without binning.
-    order = np.lexsort((lt, c4, c2))
-    rank = np.empty(n_types, dtype=np.int64)
-    rank[order] = np.arange(n_types)
     return BondTypes(
-        style, rank[of_edge] + 1, c2[order], c4[order], lt[order],
-        max_relative_error=float(max(e.max() for e in errors)),
-    )  # fmt: skip
+        style, of_edge + 1, c2, c4, lt, max_relative_error=float(max(e.max() for e in errors))
+    )
+
+
+def _first_use(of_edge: np.ndarray, n_types: int) -> tuple[np.ndarray, np.ndarray]:
+    """Renumber types ``(E,)`` by the first edge that uses each; return it and ``order``.
+
+    ``order[new] = old``: the coefficient rows of the old numbering, reordered, are the new ones.
+    """
+    first = np.full(n_types, len(of_edge), dtype=np.int64)
+    np.minimum.at(first, of_edge, np.arange(len(of_edge)))
+    order = np.argsort(first, kind="stable")
+    new = np.empty(n_types, dtype=np.int64)
+    new[order] = np.arange(n_types)
+    return new[of_edge], order
 
 
 def _rows(array: np.ndarray, line: str) -> str:

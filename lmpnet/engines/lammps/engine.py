@@ -58,6 +58,7 @@ from pathlib import Path
 import numpy as np
 
 import lmpnet
+from lmpnet.engines.lammps import parallel
 from lmpnet.engines.lammps.datafile import bond_types, write_data
 from lmpnet.engines.lammps.deck import Deck
 from lmpnet.engines.lammps.library import lammps_class
@@ -299,12 +300,15 @@ def run_deck(folder: str | Path, deck: str | Path) -> tuple[dict, str]:
     Returns the last thermo output (``PotEng`` not normalized, the virial pressure components
     ``c_virial[1]``, ``c_virial[2]``, ``c_virial[4]`` (xx, yy, xy), ``Lx``, ``Ly``) and the log
     text. A LAMMPS error becomes a :class:`~lmpnet.errors.LammpsError` with LAMMPS's message and
-    the log path.
+    the log path. Under ``mpiexec`` every rank calls this with rank 0's folder
+    (:mod:`~lmpnet.engines.lammps.parallel`); LAMMPS reads the deck on rank 0 and writes the log
+    there, and every rank gets the thermo values and the log text.
     """
     folder = Path(folder)
     log = folder / LOG_FILE
     lmp = lammps_class()(
-        cmdargs=["-screen", "none", "-log", str(log), "-nocite", "-var", "dir", str(folder)]
+        comm=parallel.world(),
+        cmdargs=["-screen", "none", "-log", str(log), "-nocite", "-var", "dir", str(folder)],
     )
     try:
         lmp.file(str(deck))
@@ -313,7 +317,7 @@ def run_deck(folder: str | Path, deck: str | Path) -> tuple[dict, str]:
         raise LammpsError(f"LAMMPS failed: {error}", log=str(log)) from error
     finally:
         lmp.close()
-    return thermo, log.read_text()
+    return thermo, parallel.on_root(log.read_text)
 
 
 def _read_outputs(
@@ -346,11 +350,16 @@ def evaluate(network: Network, springs: Springs, positions: np.ndarray, **option
     ``lengths``, ``vectors``, ``tensions``, ``energies`` of :func:`output.read_bonds`.
     """
     opts = LammpsOptions.from_kwargs({**options, "per_bond": True})  # per-bond data is the point
-    with tempfile.TemporaryDirectory(prefix="lmpnet-") as tmp:
-        folder = Path(opts.workdir) if opts.workdir is not None else Path(tmp)
-        written = write_relax_deck(folder, network, springs, positions, 1.0, opts, minimize=False)
+    folder = _working_folder(opts)
+    try:
+        written = parallel.on_root(
+            write_relax_deck, folder, network, springs, positions, 1.0, opts, minimize=False
+        )
         thermo, _ = run_deck(folder, written["deck"])
-        atoms, bonds = _read_outputs(folder, network, written, folder / LOG_FILE)
+        atoms, bonds = parallel.on_root(_read_outputs, folder, network, written, folder / LOG_FILE)
+    finally:
+        if opts.workdir is None:
+            parallel.on_root(shutil.rmtree, folder, ignore_errors=True)
     return {
         "energy": thermo["PotEng"],
         "forces": atoms["forces"],
@@ -358,6 +367,17 @@ def evaluate(network: Network, springs: Springs, positions: np.ndarray, **option
         "lammps": _lammps_extras(thermo),
         "options": written,
     }
+
+
+def _working_folder(opts: LammpsOptions) -> Path:
+    """``opts.workdir``, or a new temporary folder (made on rank 0, its name on every rank)."""
+    if opts.workdir is not None:
+        return Path(opts.workdir)
+    return Path(parallel.on_root(tempfile.mkdtemp, prefix="lmpnet-"))
+
+
+def _read_if_there(path: Path) -> str:
+    return path.read_text() if path.exists() else ""
 
 
 def _lammps_extras(thermo: dict) -> dict:
@@ -388,7 +408,7 @@ def _attempt(folder: Path, network, springs, start, ftol, opts) -> dict:
     """One LAMMPS minimization from ``start`` in ``folder``: files written, run, read back."""
     timings = {}
     t = time.perf_counter()
-    written = write_relax_deck(folder, network, springs, start, ftol, opts)
+    written = parallel.on_root(write_relax_deck, folder, network, springs, start, ftol, opts)
     timings["write"] = time.perf_counter() - t
     t = time.perf_counter()
     thermo, log_text = run_deck(folder, written["deck"])
@@ -398,7 +418,7 @@ def _attempt(folder: Path, network, springs, start, ftol, opts) -> dict:
     stats = read_minimize_stats(log_text)
     if not stats:
         raise LammpsError("the LAMMPS log has no minimization statistics", log=str(log))
-    atoms, bonds = _read_outputs(folder, network, written, log, opts.per_bond)
+    atoms, bonds = parallel.on_root(_read_outputs, folder, network, written, log, opts.per_bond)
     bad = sorted(name for name, value in thermo.items() if not np.isfinite(value))
     if bad:
         raise LammpsError(f"LAMMPS returned non-finite {', '.join(bad)}", log=str(log))
@@ -457,7 +477,7 @@ def relax(network: Network, springs: Springs, start: np.ndarray, *, ftol: float,
 
     opts = LammpsOptions.from_kwargs(options)
     own_folder = opts.workdir is None
-    folder = Path(tempfile.mkdtemp(prefix="lmpnet-")) if own_folder else Path(opts.workdir)
+    folder = _working_folder(opts)
     judged = None  # the springs the residual refers to (binned ones if binning)
     attempts: list[dict] = []
     logs: list[str] = []
@@ -493,8 +513,7 @@ def relax(network: Network, springs: Springs, start: np.ndarray, *, ftol: float,
                 raise _damped_hint(error, opts, springs, network, x) from error
             message = str(error).split("\n(LAMMPS log kept at", 1)[0].splitlines()[0]
             attempts.append(_record(n, run_opts, why, 0, 0, f"LAMMPS error: {message}", None))
-            log_path = sub / LOG_FILE
-            logs.append(log_path.read_text() if log_path.exists() else "")
+            logs.append(parallel.on_root(_read_if_there, sub / LOG_FILE))
             note = "a recovery attempt failed"
             break
         for stage, seconds in out["timings"].items():
@@ -544,7 +563,7 @@ def relax(network: Network, springs: Springs, start: np.ndarray, *, ftol: float,
         x = best["atoms"]["positions"]  # never restart from a worse point
 
     if own_folder:
-        shutil.rmtree(folder, ignore_errors=True)
+        parallel.on_root(shutil.rmtree, folder, ignore_errors=True)
     written, thermo, bonds = best["written"], best["thermo"], best["bonds"]
     used = asdict(opts) | {"bond_style": written["style"], "n_bond_types": written["types"].n_types}
     used["stiffness_binning_error"] = written["types"].max_relative_error

@@ -1,0 +1,123 @@
+"""The Python driver under ``mpiexec -n 2`` (the wheel's mpich) agrees with one rank.
+
+``mpiexec -n 2 python driver.py`` runs the driver on both ranks (:mod:`lmpnet.engines.lammps.
+parallel`): rank 0 writes the inputs and reads the outputs, LAMMPS runs distributed, every rank
+gets the same results. Two ranks sum forces in another order than one, so the states are not
+bitwise equal; each is within its rigorous ``error_bound`` (``force_norm / mu``) of the exact
+minimum, hence within the sum of the two bounds of each other. A per-bond tension is a function
+of its bond's length, so it differs by at most ``max |e''| * 2 * (position difference)``; the
+per-bond rows come from ``write_dump local`` gathered over both ranks and are matched to the
+edges by atom IDs (the parser raises unless every bond appears exactly once).
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+
+import lmpnet
+from lmpnet.engines.lammps import library, parallel
+from lmpnet.shear import shear_modulus
+from lmpnet.springs import Springs
+
+pytestmark = pytest.mark.mpi
+
+DRIVER = textwrap.dedent(
+    """
+    import sys
+    import numpy as np
+    import lmpnet
+    from lmpnet.engines.lammps import parallel
+    from lmpnet.shear import shear_modulus
+
+    law, out = sys.argv[1], sys.argv[2]
+    network = lmpnet.make_network("II", seed=4)
+    modulus = shear_modulus(network, law, "lammps")
+    relaxed, plus = modulus.relaxed, modulus.sheared[0]
+    record = dict(
+        rank=parallel.rank(), size=parallel.size(), mu=modulus.mu, mu_bound=modulus.error_bound,
+        x=relaxed.positions, t=relaxed.bond_forces, bound=relaxed.error_bound,
+        x_plus=plus.positions, t_plus=plus.bond_forces, bound_plus=plus.error_bound,
+        log=relaxed.log,
+    )
+    np.savez(f"{out}-{parallel.rank()}.npz", **record)
+    """
+)
+
+FAILING_DRIVER = textwrap.dedent(
+    """
+    import lmpnet
+    from lmpnet.errors import NetworkError
+
+    network = lmpnet.make_network("IV", seed=3)  # has bonds that relax onto length 0
+    try:
+        lmpnet.relax(network, law="quartic", engine="lammps", bond_style="table")
+    except NetworkError as error:
+        print("NetworkError on this rank:", str(error)[:40])
+    """
+)
+
+
+def _run_driver(tmp_path, script: str, *args: str, ranks: int = 2) -> str:
+    path = tmp_path / "driver.py"
+    path.write_text(script)
+    command = [*library.mpiexec_command(ranks), sys.executable, str(path), *args]
+    done = subprocess.run(command, capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    assert done.returncode == 0, f"{command}:\n{done.stdout[-3000:]}\n{done.stderr[-3000:]}"
+    return done.stdout
+
+
+@pytest.fixture(scope="module", params=["harmonic", "quartic"])
+def runs(request, tmp_path_factory):
+    law = request.param
+    tmp = tmp_path_factory.mktemp(f"mpi-{law}")
+    _run_driver(tmp, DRIVER, law, str(tmp / "run"))
+    ranks = [dict(np.load(tmp / f"run-{r}.npz")) for r in (0, 1)]
+    serial = shear_modulus(lmpnet.make_network("II", seed=4), law, "lammps")
+    return law, ranks, serial
+
+
+def test_both_ranks_ran_lammps_as_one_job_and_got_the_same_results(runs):
+    _, ranks, _ = runs
+    assert [int(r["rank"]) for r in ranks] == [0, 1]
+    assert all(int(r["size"]) == 2 for r in ranks)
+    assert "2 by 1 by 1 MPI processor grid" in str(ranks[0]["log"])
+    for name in ("x", "t", "x_plus", "t_plus", "mu"):
+        np.testing.assert_array_equal(ranks[0][name], ranks[1][name])
+
+
+def test_relaxed_and_sheared_states_agree_with_one_rank_within_the_bounds(runs):
+    law, ranks, serial = runs
+    mpi = ranks[0]
+    springs = Springs.of(serial.relaxed.network, law)
+    for state, x, t, bound in (
+        (serial.relaxed, mpi["x"], mpi["t"], mpi["bound"]),
+        (serial.sheared[0], mpi["x_plus"], mpi["t_plus"], mpi["bound_plus"]),
+    ):
+        tolerance = state.error_bound + float(bound)
+        difference = np.linalg.norm(x - state.positions, axis=1).max()
+        assert difference <= tolerance
+        lengths = state.network.lengths(state.positions)
+        stiffest = np.abs(springs.bond_curvature(lengths + 2 * tolerance)).max()
+        assert np.abs(t - state.bond_forces).max() <= stiffest * 2 * tolerance + 1e-12
+
+
+def test_the_shear_modulus_agrees_with_one_rank_within_its_bound(runs):
+    _, ranks, serial = runs
+    assert abs(float(ranks[0]["mu"]) - serial.mu) <= serial.error_bound + float(
+        ranks[0]["mu_bound"]
+    )
+
+
+def test_an_error_on_rank_0_is_raised_on_every_rank_instead_of_hanging(tmp_path):
+    out = _run_driver(tmp_path, FAILING_DRIVER)
+    assert out.count("NetworkError on this rank") == 2
+
+
+def test_serial_runs_have_no_communicator():
+    assert parallel.world() is None and parallel.rank() == 0 and parallel.size() == 1
+    assert parallel.on_root(sum, [1, 2]) == 3
