@@ -1,0 +1,450 @@
+# ruff: noqa: E402  (imports follow the one-thread environment set-up)
+"""Time and peak memory of every stage against the network size, 1e3 to 1e6 nodes.
+
+For each class (I-IV), law (harmonic, quartic) and size, one realization (seed 1) runs in a
+fresh process (``--case``), so that the peak resident memory (``ru_maxrss``) belongs to that case
+alone; with ``--ranks 2`` the case runs under ``mpiexec -n 2`` (the Python driver on both ranks,
+:mod:`lmpnet.engines.lammps.parallel`) and the memory is the sum over the ranks. Stages (wall
+clock, rank 0):
+
+- ``generate``: ``lmpnet.make_network`` (lattices ``n x n``; class IV at the paper's density);
+- ``write``: data file and deck (``Relaxed.timings["write"]``);
+- ``LAMMPS set-up + output``: instance, ``read_data``, ``init``, the dumps
+  (``timings["lammps"]`` minus the minimization loop);
+- ``minimize``: LAMMPS's own ``Loop time`` lines;
+- ``parse``: the dumps and the log read back;
+- ``check``: springs.py's residual and the ``Relaxed`` (``relax`` wall minus ``timings["total"]``);
+- ``shear``: one sheared relaxation (``lmpnet.shear.shear``, ``gamma = 1e-3``): the unit step of
+  a modulus (two of them) or of a stress-strain curve;
+- ``analysis``: relaxed bond lengths, degrees, pore areas (shapely), the ranking of the bond
+  lengths (``lmpnet.analysis.rank``).
+
+The relaxation uses lmpnet's LAMMPS defaults except ``ftol`` (``--ftol``, default 1e-7; the
+paper-scale default 1e-10 is tighter than 1e-6 l_tri needs) and ``per_bond=False`` (bond forces
+from springs.py; ``--per-bond`` keeps LAMMPS's per-bond output). Its accuracy is measured, not
+assumed: after the timed stages (and after the peak memory is read) the same process runs the
+reference engine (exact sparse LU for the harmonic law, Newton for the quartic law, up to
+``--reference-max`` nodes) and reports the largest node displacement between the two, in units
+of ``l_tri``. Python-side stages are generate, write, parse, check and analysis.
+
+Writes ``results/scaling.md``, ``.json`` and ``.png`` (log-log time and memory per stage against
+N, with the fitted growth exponent of each stage over the sizes >= 1e4); ``--quick`` (~1 min)
+writes into ``results/quick/``.
+
+    python benchmarks/scaling.py                     # every class and law, 1e3..1e6 nodes
+    python benchmarks/scaling.py --classes II --laws harmonic --sizes 1000 --ranks 1 2
+    python benchmarks/scaling.py --from-json benchmarks/results/scaling.json   # replot
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+for _name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_name, "1")
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import argparse
+import json
+import resource
+import subprocess
+import tempfile
+import time
+
+import numpy as np
+from _common import RESULTS, fmt, loop_time, machine, markdown_table, save_json
+
+STAGES = (
+    "generate",
+    "write",
+    "LAMMPS set-up + output",
+    "minimize",
+    "parse",
+    "check",
+    "shear",
+    "analysis",
+)
+PYTHON_STAGES = ("generate", "write", "parse", "check", "analysis")
+SIDES = {1_000: 32, 10_000: 100, 100_000: 316, 1_000_000: 1000}
+PAPER_IV = (2696, 49.0)  # class IV: n_nodes in a square of this side (the paper's density)
+
+
+def network_for(kind: str, n: int):
+    import lmpnet
+
+    if kind == "IV":
+        count, side = PAPER_IV
+        return lmpnet.make_network("IV", 1, n_nodes=n, side=side * np.sqrt(n / count))
+    side = SIDES.get(n, round(np.sqrt(n)))
+    return lmpnet.make_network(kind, 1, nx=side, ny=side)
+
+
+def _peak_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def run_case(kind: str, law: str, n: int, ftol: float, per_bond: bool, reference_max: int):
+    """One realization, every stage timed; returns the record (the same on every rank)."""
+    import lmpnet
+    from lmpnet.analysis import bond_lengths, degrees, pore_areas, rank
+    from lmpnet.engines.lammps import parallel
+    from lmpnet.shear import shear
+
+    stages = {}
+    t = time.perf_counter()
+    net = network_for(kind, n)
+    stages["generate"] = time.perf_counter() - t
+    t = time.perf_counter()
+    relaxed = lmpnet.relax(net, law, ftol=ftol, strict=False, per_bond=per_bond)
+    wall = time.perf_counter() - t
+    tim = relaxed.timings
+    loop = loop_time(relaxed.log)
+    stages |= {
+        "write": tim["write"],
+        "LAMMPS set-up + output": tim["lammps"] - loop,
+        "minimize": loop,
+        "parse": tim["parse"],
+        "check": wall - tim["total"],
+    }
+    t = time.perf_counter()
+    sheared = shear(relaxed, 1e-3, ftol=ftol, strict=False, per_bond=per_bond)
+    stages["shear"] = time.perf_counter() - t
+    t = time.perf_counter()
+    lengths = bond_lengths(relaxed)
+    degrees(relaxed)
+    pores = pore_areas(relaxed)
+    rank(lengths)
+    stages["analysis"] = time.perf_counter() - t
+    peak = parallel.on_root(_peak_mb)
+    peaks = [peak] if parallel.world() is None else parallel.world().allgather(_peak_mb())
+    record = {
+        "class": kind,
+        "law": law,
+        "n_target": n,
+        "n_nodes": net.n_nodes,
+        "n_edges": net.n_edges,
+        "ranks": parallel.size(),
+        "ftol": ftol,
+        "per_bond": per_bond,
+        "stages": stages,
+        "total": sum(stages.values()),
+        "python": sum(stages[s] for s in PYTHON_STAGES),
+        "peak_mb": float(sum(peaks)),
+        "peak_mb_ranks": peaks,
+        "iterations": relaxed.iterations,
+        "shear_iterations": sheared.iterations,
+        "converged": bool(relaxed.converged and sheared.converged),
+        "force_norm": relaxed.force_norm,
+        "n_pores": len(pores),
+        "error": None,
+        "reference_seconds": None,
+    }
+    if net.n_nodes <= reference_max:
+        t = time.perf_counter()
+        exact = lmpnet.relax(net, law, "reference", ftol=1e-11, strict=False)
+        record["reference_seconds"] = time.perf_counter() - t
+        record["error"] = float(np.linalg.norm(relaxed.positions - exact.positions, axis=1).max())
+        record["peak_mb_with_reference"] = parallel.on_root(_peak_mb)
+    return record
+
+
+def spawn(kind, law, n, ranks, args) -> dict:
+    """Run one case in a fresh process (under mpiexec for ranks > 1); its record."""
+    from lmpnet.engines.lammps import library
+
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "case.json"
+        command = [
+            sys.executable,
+            __file__,
+            "--case",
+            kind,
+            law,
+            str(n),
+            "--case-out",
+            str(out),
+            "--ftol",
+            str(args.ftol),
+            "--reference-max",
+            str(args.reference_max),
+        ]
+        if args.per_bond:
+            command.append("--per-bond")
+        if ranks > 1:
+            command = [*library.mpiexec_command(ranks), *command]
+        t = time.perf_counter()
+        done = subprocess.run(command, capture_output=True, text=True)
+        wall = time.perf_counter() - t
+        if done.returncode != 0:
+            return {
+                "class": kind,
+                "law": law,
+                "n_target": n,
+                "ranks": ranks,
+                "failed": done.stderr[-2000:],
+                "process_wall": wall,
+            }
+        record = json.loads(out.read_text())
+        record["process_wall"] = wall
+        return record
+
+
+def _exponent(records, key) -> float:
+    """Least-squares slope of log(time) against log(N) over the sizes >= 1e4."""
+    points = [(r["n_nodes"], key(r)) for r in records if r["n_nodes"] >= 5_000 and key(r) > 0]
+    if len(points) < 2:
+        return float("nan")
+    n, y = np.log(np.array(points)).T
+    return float(np.polyfit(n, y, 1)[0])
+
+
+def report(records: list[dict], meta: dict, out: Path) -> None:
+    ok = [r for r in records if "failed" not in r]
+    rows = []
+    for r in ok:
+        s = r["stages"]
+        rows.append(
+            [
+                r["class"],
+                r["law"],
+                r["ranks"],
+                r["n_nodes"],
+                r["n_edges"],
+                *(fmt(s[k], ".3g") for k in STAGES),
+                fmt(r["total"], ".3g"),
+                f"{100 * r['python'] / r['total']:.1f}",
+                f"{r['peak_mb']:.0f}",
+                r["iterations"],
+                fmt(r["error"], ".1e"),
+                "yes" if r["converged"] else "no",
+            ]
+        )
+    header = [
+        "class",
+        "law",
+        "ranks",
+        "N",
+        "E",
+        *(f"{k} (s)" for k in STAGES),
+        "total (s)",
+        "Python %",
+        "peak MB",
+        "iterations",
+        "max error",
+        "converged",
+    ]
+    groups = sorted({(r["class"], r["law"], r["ranks"]) for r in ok})
+    fits = []
+    for g in groups:
+        sub = sorted(
+            (r for r in ok if (r["class"], r["law"], r["ranks"]) == g), key=lambda r: r["n_nodes"]
+        )
+        fits.append(
+            [
+                *g,
+                *(fmt(_exponent(sub, lambda r, k=k: r["stages"][k]), ".2f") for k in STAGES),
+                fmt(_exponent(sub, lambda r: r["total"]), ".2f"),
+                fmt(_exponent(sub, lambda r: r["peak_mb"]), ".2f"),
+            ]
+        )
+    ratio_rows = []
+    for r in ok:
+        if r["ranks"] == 1:
+            twin = [
+                q
+                for q in ok
+                if q["ranks"] == 2
+                and (q["class"], q["law"], q["n_nodes"]) == (r["class"], r["law"], r["n_nodes"])
+            ]
+            if twin:
+                q = twin[0]
+                ratio_rows.append(
+                    [
+                        r["class"],
+                        r["law"],
+                        r["n_nodes"],
+                        fmt(r["stages"]["minimize"], ".3g"),
+                        fmt(q["stages"]["minimize"], ".3g"),
+                        fmt(r["stages"]["minimize"] / q["stages"]["minimize"], ".2f"),
+                        fmt(r["total"], ".3g"),
+                        fmt(q["total"], ".3g"),
+                        fmt(r["total"] / q["total"], ".2f"),
+                    ]
+                )
+    failed = [r for r in records if "failed" in r]
+    text = [
+        "# Scaling: time and memory per stage against N",
+        "",
+        f"{meta['machine']}. Run {meta['date']}, {meta['wall']:.0f} s in all. LAMMPS cg, "
+        f"ftol {meta['ftol']:g}, per_bond {meta['per_bond']}; seed 1; one realization per case, "
+        "each in a fresh process. Times are wall seconds on rank 0; peak MB is the sum of the "
+        "ranks' peak resident memory before the reference check; max error is the largest node "
+        "displacement from the reference engine (l_tri units).",
+        "",
+        markdown_table(header, rows, "lllrr" + "r" * (len(header) - 5)),
+        "",
+        "## Growth exponents (slope of log time against log N, sizes >= 5e3)",
+        "",
+        markdown_table(
+            ["class", "law", "ranks", *STAGES, "total", "peak MB"],
+            fits,
+            "lll" + "r" * (len(STAGES) + 2),
+        ),
+    ]
+    if ratio_rows:
+        text += [
+            "",
+            "## 1 rank against 2 ranks (mpiexec -n 2, the Python driver)",
+            "",
+            markdown_table(
+                [
+                    "class",
+                    "law",
+                    "N",
+                    "minimize 1 rank",
+                    "minimize 2 ranks",
+                    "ratio",
+                    "total 1 rank",
+                    "total 2 ranks",
+                    "ratio",
+                ],
+                ratio_rows,
+                "lllrrrrrr",
+            ),
+        ]
+    if failed:
+        text += ["", "## Failed cases", ""]
+        text += [
+            f"- {r['class']} {r['law']} N~{r['n_target']} ranks {r['ranks']}: "
+            f"`{r['failed'].strip().splitlines()[-1] if r['failed'].strip() else '?'}`"
+            for r in failed
+        ]
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "scaling.md").write_text("\n".join(text) + "\n")
+    plot(ok, out / "scaling.png")
+
+
+def plot(records: list[dict], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax_t, ax_m) = plt.subplots(1, 2, figsize=(12, 4.8))
+    cases = sorted({(r["class"], r["law"], r["ranks"]) for r in records})
+    target = [c for c in cases if c[:2] == ("II", "harmonic")] or cases[:1]
+    for case in target:
+        sub = sorted(
+            (r for r in records if (r["class"], r["law"], r["ranks"]) == case),
+            key=lambda r: r["n_nodes"],
+        )
+        n = [r["n_nodes"] for r in sub]
+        for stage in STAGES:
+            y = [max(r["stages"][stage], 1e-4) for r in sub]
+            ax_t.loglog(
+                n,
+                y,
+                "o-" if case[2] == 1 else "s--",
+                ms=3,
+                label=f"{stage} ({case[2]} rank{'s' * (case[2] > 1)})",
+            )
+        ax_t.loglog(
+            n,
+            [r["total"] for r in sub],
+            "k-" if case[2] == 1 else "k--",
+            lw=2,
+            label=f"total ({case[2]} rank{'s' * (case[2] > 1)})",
+        )
+    ax_t.axhline(300, color="r", lw=0.8, ls=":")
+    ax_t.set(xlabel="nodes N", ylabel="wall seconds", title="class II, harmonic: time per stage")
+    ax_t.legend(fontsize=6, ncol=2)
+    for case in cases:
+        sub = sorted(
+            (r for r in records if (r["class"], r["law"], r["ranks"]) == case),
+            key=lambda r: r["n_nodes"],
+        )
+        ax_m.loglog(
+            [r["n_nodes"] for r in sub],
+            [r["peak_mb"] for r in sub],
+            "o-",
+            ms=3,
+            label=" ".join(map(str, case[:2])) + f" ({case[2]})",
+        )
+    ax_m.axhline(4096, color="r", lw=0.8, ls=":")
+    ax_m.set(
+        xlabel="nodes N",
+        ylabel="peak resident MB (sum over ranks)",
+        title="peak memory (4 GiB target dotted)",
+    )
+    ax_m.legend(fontsize=6, ncol=2)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--classes", nargs="+", default=["I", "II", "III", "IV"])
+    parser.add_argument("--laws", nargs="+", default=["harmonic", "quartic"])
+    parser.add_argument("--sizes", nargs="+", type=int, default=sorted(SIDES))
+    parser.add_argument("--ranks", nargs="+", type=int, default=[1])
+    parser.add_argument("--ftol", type=float, default=1e-7)
+    parser.add_argument("--per-bond", action="store_true")
+    parser.add_argument("--reference-max", type=int, default=1_100_000)
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--out", type=Path, default=None)
+    parser.add_argument("--from-json", type=Path, default=None)
+    parser.add_argument("--case", nargs=3, metavar=("CLASS", "LAW", "N"), help=argparse.SUPPRESS)
+    parser.add_argument("--case-out", type=Path, help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+
+    if args.case:
+        from lmpnet.engines.lammps import parallel
+
+        kind, law, n = args.case
+        record = run_case(kind, law, int(n), args.ftol, args.per_bond, args.reference_max)
+        if parallel.rank() == 0:
+            args.case_out.write_text(json.dumps(record, default=float))
+        return
+    out = args.out or (RESULTS / "quick" if args.quick else RESULTS)
+    if args.from_json:
+        data = json.loads(args.from_json.read_text())
+        report(data["records"], data["meta"], out)
+        return
+    sizes = [1_000, 10_000] if args.quick else args.sizes
+    meta = {
+        "machine": machine(),
+        "date": time.strftime("%Y-%m-%d %H:%M"),
+        "ftol": args.ftol,
+        "per_bond": args.per_bond,
+    }
+    t0 = time.perf_counter()
+    records = []
+    path = out / "scaling.json"
+    for n in sizes:  # every case of one size before the next, so an interrupted run has a table
+        for kind in args.classes:
+            for law in args.laws:
+                for ranks in args.ranks:
+                    record = spawn(kind, law, n, ranks, args)
+                    records.append(record)
+                    total = record.get("total")
+                    print(
+                        f"{kind} {law} N~{n} ranks {ranks}: "
+                        + (
+                            "FAILED"
+                            if total is None
+                            else f"{total:.1f} s, "
+                            f"{record['peak_mb']:.0f} MB, error {record['error']}"
+                        ),
+                        flush=True,
+                    )
+                    meta["wall"] = time.perf_counter() - t0
+                    save_json(path, {"meta": meta, "records": records})
+                    report(records, meta, out)
+    print(f"wrote {out / 'scaling.md'}")
+
+
+if __name__ == "__main__":
+    main()
