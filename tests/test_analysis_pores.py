@@ -11,7 +11,7 @@ import shapely
 
 import lmpnet
 import lmpnet.analysis.pores
-from lmpnet.analysis.pores import GRID, count_crossings, faces
+from lmpnet.analysis.pores import GRID, count_crossings, faces, plane_faces
 from lmpnet.errors import NetworkError
 from lmpnet.generate import triangular_lattice
 
@@ -174,8 +174,54 @@ def test_bad_input_is_named():
 
 
 def test_default_grid():
-    assert faces(UNIT_SQUARE, SQUARE_EDGES).grid_size == GRID
-    assert faces(UNIT_SQUARE, SQUARE_EDGES, grid_size=None).grid_size is None
+    assert faces(UNIT_SQUARE, SQUARE_EDGES, method="noding").grid_size == GRID
+    assert faces(UNIT_SQUARE, SQUARE_EDGES, method="noding", grid_size=None).grid_size is None
+    with pytest.raises(NetworkError, match="method = 'fast'"):
+        faces(UNIT_SQUARE, SQUARE_EDGES, method="fast")
+
+
+@pytest.mark.parametrize("kind", ["I", "II", "III", "IV"])
+@pytest.mark.parametrize("relaxed", [False, True], ids=["initial", "relaxed"])
+def test_the_fast_path_finds_the_faces_noding_finds(kind, relaxed):
+    net = lmpnet.make_network(kind, seed=2)
+    x = lmpnet.relax(net, "harmonic", "reference").positions if relaxed else net.positions
+    fast, slow = faces(x, net.edges), faces(x, net.edges, method="noding")
+    if kind == "IV" or net.lengths(x).min() < GRID:
+        # Crossings (IV), or pieces collapsed onto a point (twin nodes): the fast path declines.
+        assert fast.method == "noding" and plane_faces(x, net.edges) is None
+        return
+    assert fast.method == "plane" and slow.method == "noding"
+    assert fast.n_faces == slow.n_faces and slow.n_crossings == 0
+    # Snap rounding moves vertices by <= GRID / 2: areas agree to ~GRID l_tri^2.
+    np.testing.assert_allclose(np.sort(fast.areas), np.sort(slow.areas), rtol=0, atol=10 * GRID)
+    assert np.all(shapely.is_valid(fast.polygons))
+    np.testing.assert_allclose(shapely.area(fast.polygons), fast.areas, rtol=1e-12)
+    assert_union(fast)
+
+
+@pytest.mark.parametrize(
+    ("name", "positions", "edges"),
+    [
+        ("crossing diagonals", UNIT_SQUARE, [*SQUARE_EDGES, [0, 2], [1, 3]]),
+        ("dangling edge", np.vstack([UNIT_SQUARE, [[2.0, 2.0]]]), [*SQUARE_EDGES, [2, 4]]),
+        ("bridge to a triangle", np.vstack([UNIT_SQUARE, [[3, 0], [4, 0], [3, 1.0]]]),
+         [*SQUARE_EDGES, [1, 4], [4, 5], [5, 6], [6, 4]]),
+        ("two triangles at one node", np.array([[0, 0], [1, 0], [0, 1], [-1, 0], [0, -1.0]]),
+         [[0, 1], [1, 2], [2, 0], [0, 3], [3, 4], [4, 0]]),
+        ("zero-length edge", np.vstack([UNIT_SQUARE, [[1.0, 1.0]]]), [*SQUARE_EDGES, [2, 4]]),
+        ("overlapping edges", np.array([[0, 0], [1, 0], [2, 0], [1, 1.0]]),
+         [[0, 1], [0, 2], [1, 3], [2, 3], [0, 3]]),
+        ("two pieces", np.vstack([UNIT_SQUARE, UNIT_SQUARE + 3]),
+         [*SQUARE_EDGES, *(np.array(SQUARE_EDGES) + 4).tolist()]),
+        ("a square inside a square", np.vstack([UNIT_SQUARE * 3, UNIT_SQUARE + 1]),
+         [*SQUARE_EDGES, *(np.array(SQUARE_EDGES) + 4).tolist(), [0, 4]]),
+    ],
+)  # fmt: skip
+def test_the_fast_path_declines_what_it_cannot_prove(name, positions, edges):
+    assert plane_faces(np.asarray(positions, dtype=float), np.asarray(edges)) is None, name
+    f = faces(positions, edges)
+    assert f.method == "noding"
+    assert_union(f)
 
 
 def test_docstring_examples():

@@ -23,6 +23,19 @@ A face's area is its polygon's area (holes subtracted), and the hole is also a f
 so every point of the drawn network's interior is counted exactly once:
 ``sum(areas) == area(union of faces)``.
 
+**Fast path.** Most drawings have no crossings at all (the lattice classes, relaxed or not).
+For them :func:`faces` first tries the planar embedding that the drawing itself defines: the
+half-edges at every node sorted by angle (the rotation system), each face the orbit of
+``next(u -> v) = the half-edge out of v just clockwise of v -> u``, its signed area the shoelace
+sum over its half-edges. This is the drawing's face structure exactly when it is a plane
+embedding, which is checked, not assumed: the graph is connected, Euler's formula
+``V - E + F = 2`` holds, exactly one face (the outer one) is negatively oriented, and the bounded
+faces' areas add up to the outer one's to round-off (a crossing makes two faces overlap, so
+their sum would exceed it). Drawings with zero-length edges, two edges leaving a node in the
+same direction, bridges or dangles (an edge with the same face on both sides), or a face that
+visits a node twice go to the noding path. Vectorized numpy and one ``connected_components``;
+~0.5 s for 3e5 edges instead of ~25 s (measured), and linear in ``E`` (up to the sort).
+
 Nothing here is normalized: areas are in the units of ``positions`` squared; see
 :func:`lmpnet.analysis.measures.pore_areas` for areas over ``A0 = sqrt(3)/4 l_tri^2``.
 """
@@ -33,10 +46,12 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from lmpnet.errors import NetworkError
 
-__all__ = ["GRID", "Faces", "count_crossings", "faces"]
+__all__ = ["GRID", "METHODS", "Faces", "count_crossings", "faces", "plane_faces"]
 
 GRID = 1e-9
 """Default snap-rounding grid of the noding, in the units of the positions (``l_tri``)."""
@@ -58,7 +73,10 @@ class Faces:
             one point), see :func:`count_crossings`.
         n_dangles: noded segments dropped because one end hangs free.
         n_cut_edges: noded segments dropped because they bound the same face on both sides.
-        grid_size: the snap-rounding grid of the noding (None: floating-point noding).
+        grid_size: the snap-rounding grid of the noding (None: floating-point noding, or the
+            plane-embedding path, which needs none).
+        method: ``"plane"`` (the drawing was proven a plane embedding and its faces read off
+            directly) or ``"noding"`` (shapely noding and polygonize).
     """
 
     polygons: np.ndarray
@@ -69,6 +87,7 @@ class Faces:
     n_dangles: int
     n_cut_edges: int
     grid_size: float | None
+    method: str = "noding"
 
     @property
     def n_faces(self) -> int:
@@ -146,17 +165,30 @@ def count_crossings(positions: np.ndarray, edges: np.ndarray) -> int:
     return int(crossing.sum())
 
 
-def faces(positions: np.ndarray, edges: np.ndarray, *, grid_size: float | None = GRID) -> Faces:
+METHODS = ("auto", "noding")
+
+
+def faces(
+    positions: np.ndarray,
+    edges: np.ndarray,
+    *,
+    grid_size: float | None = GRID,
+    method: str = "auto",
+) -> Faces:
     """The bounded faces (pores) of the network drawn with straight edges at ``positions``.
 
     Crossing edges are split at their crossings before faces are found (see the module
-    docstring). The outer face is never returned. Vectorized: ~0.15 s for 8485 edges.
+    docstring); drawings proven to be plane embeddings take the fast path instead
+    (:func:`plane_faces`). The outer face is never returned. Vectorized: ~0.15 s for 8485 edges
+    by noding, ~0.02 s by the fast path.
 
     Args:
         positions: ``(N, 2)`` node positions (any configuration: initial, relaxed, sheared).
         edges: ``(E, 2)`` node indices of the edges.
         grid_size: snap-rounding grid of the noding, in the units of ``positions``; None for
             floating-point noding (exact to round-off, but can fail on degenerate drawings).
+        method: ``"auto"`` (the fast path where it applies, else noding) or ``"noding"``
+            (always shapely).
 
     Returns:
         A :class:`Faces` with the polygons and their areas (units of ``positions`` squared).
@@ -176,6 +208,11 @@ def faces(positions: np.ndarray, edges: np.ndarray, *, grid_size: float | None =
     x, e = _check(positions, edges)
     if grid_size is not None and not (np.isfinite(grid_size) and grid_size > 0):
         raise NetworkError(f"grid_size = {grid_size!r}; expected a finite grid > 0, or None")
+    if method not in METHODS:
+        raise NetworkError(f"method = {method!r}; expected one of {', '.join(METHODS)}")
+    planar = plane_faces(x, e, grid_size or 0.0) if method == "auto" else None
+    if planar is not None:
+        return planar
     lines = shapely.linestrings(x[e])
     advice = "" if grid_size is None else f" even on a grid of {grid_size:g}"
     try:
@@ -205,3 +242,102 @@ def faces(positions: np.ndarray, edges: np.ndarray, *, grid_size: float | None =
         n_cut_edges=int(shapely.get_num_geometries(cuts)),
         grid_size=None if grid_size is None else float(grid_size),
     )
+
+
+def plane_faces(positions: np.ndarray, edges: np.ndarray, min_length: float = GRID) -> Faces | None:
+    """The bounded faces of a drawing that is a plane embedding, or None (module docstring).
+
+    None means "not proven planar and simple" (crossings, bridges, dangles, zero-length edges,
+    ties of direction, a disconnected graph, a face visiting a node twice): :func:`faces` then
+    nodes the drawing with shapely. The faces are the same either way (tested); this path is
+    exact (no snap rounding), so ``grid_size`` is None in its result. Edges shorter than
+    ``min_length`` (collapsed pieces of relaxed networks) also go to noding, whose snap rounding
+    on a grid of that size merges them the same way every time.
+    """
+    x, e = _check(positions, edges)
+    n, m = x.shape[0], e.shape[0]
+    if m == 0 or np.any(e[:, 0] == e[:, 1]):
+        return None
+    origin = e.reshape(-1)  # half-edge 2b: e[b,0] -> e[b,1]; 2b + 1 the reverse
+    target = e[:, ::-1].reshape(-1)
+    d = x[target] - x[origin]
+    lengths = np.hypot(d[:, 0], d[:, 1])
+    if np.any(lengths == 0) or np.any(lengths < min_length):
+        return None
+    used = np.unique(origin)
+    if len(used) != n:
+        return None  # isolated nodes: not one connected drawing
+    angle = np.arctan2(d[:, 1], d[:, 0])
+    order = np.lexsort((angle, origin))  # around each node, counterclockwise
+    o_sorted, a_sorted = origin[order], angle[order]
+    if np.any((o_sorted[1:] == o_sorted[:-1]) & (a_sorted[1:] == a_sorted[:-1])):
+        return None  # two edges leave a node in the same direction: overlapping segments
+    start = np.searchsorted(o_sorted, np.arange(n))
+    count = np.bincount(o_sorted, minlength=n)
+    position = np.empty(2 * m, dtype=np.int64)
+    position[order] = np.arange(2 * m)
+    # The half-edge just clockwise of twin(h) around target(h): one step back, wrapping.
+    twin = np.arange(2 * m) ^ 1
+    p = position[twin]
+    node = origin[twin]
+    clockwise = start[node] + (p - start[node] - 1) % count[node]
+    following = order[clockwise]
+    if (
+        connected_components(
+            coo_matrix((np.ones(m), (e[:, 0], e[:, 1])), shape=(n, n)), directed=False
+        )[0]
+        != 1
+    ):
+        return None
+    _, face = connected_components(
+        coo_matrix((np.ones(2 * m), (np.arange(2 * m), following)), shape=(2 * m, 2 * m)),
+        directed=True, connection="strong",
+    )  # fmt: skip
+    n_faces = int(face.max()) + 1
+    if n - m + n_faces != 2 or np.any(face[0::2] == face[1::2]):
+        return None  # not genus 0, or a bridge / dangle (same face on both sides)
+    if len(np.unique(face * n + origin)) != 2 * m:
+        return None  # a face visits a node twice (blocks joined at one node)
+    # Shoelace about each face's first vertex (absolute coordinates would lose ~eps |x|^2).
+    first = np.full(n_faces, 2 * m)
+    np.minimum.at(first, face, np.arange(2 * m))
+    a, b = x[origin] - x[origin[first[face]]], x[target] - x[origin[first[face]]]
+    cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    signed = np.bincount(face, weights=cross, minlength=n_faces) / 2.0
+    negative = np.flatnonzero(signed < 0)
+    if len(negative) != 1 or np.any(signed == 0):
+        return None
+    bounded = np.ones(n_faces, dtype=bool)
+    bounded[negative] = False
+    areas = signed[bounded]
+    scale = np.abs(cross).sum() / 2.0
+    if abs(areas.sum() + signed[negative[0]]) > 64 * np.finfo(float).eps * scale:
+        return None  # bounded faces overlap: the drawing has crossings
+    return Faces(
+        polygons=_rings(x, origin, following, face, first, bounded),
+        areas=areas,
+        n_edges=m,
+        n_segments=m,
+        n_crossings=0,
+        n_dangles=0,
+        n_cut_edges=0,
+        grid_size=None,
+        method="plane",
+    )
+
+
+def _rings(x, origin, following, face, first, bounded) -> np.ndarray:
+    """Polygons of the bounded faces, vertices in walk order (counterclockwise)."""
+    keep = np.flatnonzero(bounded)
+    size = np.bincount(face)
+    # Walk every face at once from its first half-edge: step s puts the s-th vertex in place.
+    rows = np.repeat(np.arange(len(keep)), size[keep])
+    offsets = np.concatenate([[0], np.cumsum(size[keep])[:-1]])
+    coords = np.empty((len(rows), 2))
+    h = first[keep]
+    live = np.arange(len(keep))
+    for step in range(int(size[keep].max()) if len(keep) else 0):
+        live = live[size[keep][live] > step]
+        coords[offsets[live] + step] = x[origin[h[live]]]
+        h[live] = following[h[live]]
+    return shapely.polygons(shapely.linearrings(coords, indices=rows))
