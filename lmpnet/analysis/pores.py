@@ -42,6 +42,8 @@ Nothing here is normalized: areas are in the units of ``positions`` squared; see
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -63,7 +65,9 @@ class Faces:
 
     Attributes:
         polygons: ``(F,)`` object array of ``shapely.Polygon``, one per face (holes included as
-            interior rings). Order: as GEOS returns them (no meaning).
+            interior rings). Order: as GEOS returns them (no meaning), or the plane path's face
+            order. A property: ``shapes`` holds them, or the function that builds them (the
+            plane path builds them on first use: 0.7 s of its 1 s at 3e5 edges).
         areas: ``(F,)`` float, each face's area (its polygon's area, holes subtracted), in the
             units of the positions squared.
         n_edges: number of edges drawn.
@@ -79,7 +83,7 @@ class Faces:
             directly) or ``"noding"`` (shapely noding and polygonize).
     """
 
-    polygons: np.ndarray
+    shapes: np.ndarray | Callable[[], np.ndarray]
     areas: np.ndarray
     n_edges: int
     n_segments: int
@@ -88,6 +92,11 @@ class Faces:
     n_cut_edges: int
     grid_size: float | None
     method: str = "noding"
+
+    @functools.cached_property
+    def polygons(self) -> np.ndarray:
+        """``(F,)`` shapely polygons (built on first use by the plane-embedding path)."""
+        return self.shapes() if callable(self.shapes) else self.shapes
 
     @property
     def n_faces(self) -> int:
@@ -233,7 +242,7 @@ def faces(
     # Zero-area faces could only come from degenerate (collinear) rings: not pores.
     keep = areas > 0
     return Faces(
-        polygons=polygons[keep],
+        shapes=polygons[keep],
         areas=areas[keep],
         n_edges=int(e.shape[0]),
         n_segments=int(noded.shape[0]),
@@ -264,8 +273,7 @@ def plane_faces(positions: np.ndarray, edges: np.ndarray, min_length: float = GR
     lengths = np.hypot(d[:, 0], d[:, 1])
     if np.any(lengths == 0) or np.any(lengths < min_length):
         return None
-    used = np.unique(origin)
-    if len(used) != n:
+    if np.any(np.bincount(origin, minlength=n) == 0):
         return None  # isolated nodes: not one connected drawing
     angle = np.arctan2(d[:, 1], d[:, 0])
     order = np.lexsort((angle, origin))  # around each node, counterclockwise
@@ -296,7 +304,8 @@ def plane_faces(positions: np.ndarray, edges: np.ndarray, min_length: float = GR
     n_faces = int(face.max()) + 1
     if n - m + n_faces != 2 or np.any(face[0::2] == face[1::2]):
         return None  # not genus 0, or a bridge / dangle (same face on both sides)
-    if len(np.unique(face * n + origin)) != 2 * m:
+    visits = np.sort(face * n + origin)
+    if np.any(visits[1:] == visits[:-1]):
         return None  # a face visits a node twice (blocks joined at one node)
     # Shoelace about each face's first vertex (absolute coordinates would lose ~eps |x|^2).
     first = np.full(n_faces, 2 * m)
@@ -314,7 +323,7 @@ def plane_faces(positions: np.ndarray, edges: np.ndarray, min_length: float = GR
     if abs(areas.sum() + signed[negative[0]]) > 64 * np.finfo(float).eps * scale:
         return None  # bounded faces overlap: the drawing has crossings
     return Faces(
-        polygons=_rings(x, origin, following, face, first, bounded),
+        shapes=functools.partial(_rings, x, origin, following, face, first, bounded),
         areas=areas,
         n_edges=m,
         n_segments=m,
