@@ -85,7 +85,9 @@ def _peak_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def run_case(kind: str, law: str, n: int, ftol: float, per_bond: bool, reference_max: int):
+def run_case(
+    kind: str, law: str, n: int, ftol: float, per_bond: bool, reference_max: int, line: str
+):
     """One realization, every stage timed; returns the record (the same on every rank)."""
     import lmpnet
     from lmpnet.analysis import bond_lengths, degrees, pore_areas, rank
@@ -97,7 +99,8 @@ def run_case(kind: str, law: str, n: int, ftol: float, per_bond: bool, reference
     net = network_for(kind, n)
     stages["generate"] = time.perf_counter() - t
     t = time.perf_counter()
-    relaxed = lmpnet.relax(net, law, ftol=ftol, strict=False, per_bond=per_bond)
+    options = {"ftol": ftol, "strict": False, "per_bond": per_bond, "line": line}
+    relaxed = lmpnet.relax(net, law, **options)
     wall = time.perf_counter() - t
     tim = relaxed.timings
     loop = loop_time(relaxed.log)
@@ -109,7 +112,7 @@ def run_case(kind: str, law: str, n: int, ftol: float, per_bond: bool, reference
         "check": wall - tim["total"],
     }
     t = time.perf_counter()
-    sheared = shear(relaxed, 1e-3, ftol=ftol, strict=False, per_bond=per_bond)
+    sheared = shear(relaxed, 1e-3, **options)
     stages["shear"] = time.perf_counter() - t
     t = time.perf_counter()
     lengths = bond_lengths(relaxed)
@@ -134,6 +137,8 @@ def run_case(kind: str, law: str, n: int, ftol: float, per_bond: bool, reference
         "peak_mb": float(sum(peaks)),
         "peak_mb_ranks": peaks,
         "iterations": relaxed.iterations,
+        "attempts": [a["min_style"] + " " + a["stop_reason"] for a in relaxed.options["attempts"]],
+        "line": line,
         "shear_iterations": sheared.iterations,
         "converged": bool(relaxed.converged and sheared.converged),
         "force_norm": relaxed.force_norm,
@@ -169,6 +174,8 @@ def spawn(kind, law, n, ranks, args) -> dict:
             str(args.ftol),
             "--reference-max",
             str(args.reference_max),
+            "--line",
+            args.line,
         ]
         if args.per_bond:
             command.append("--per-bond")
@@ -392,6 +399,7 @@ def main(argv=None) -> None:
     parser.add_argument("--ranks", nargs="+", type=int, default=[1])
     parser.add_argument("--ftol", type=float, default=1e-7)
     parser.add_argument("--per-bond", action="store_true")
+    parser.add_argument("--line", default="quadratic", help="LAMMPS min_modify line search")
     parser.add_argument("--reference-max", type=int, default=1_100_000)
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--out", type=Path, default=None)
@@ -404,7 +412,9 @@ def main(argv=None) -> None:
         from lmpnet.engines.lammps import parallel
 
         kind, law, n = args.case
-        record = run_case(kind, law, int(n), args.ftol, args.per_bond, args.reference_max)
+        record = run_case(
+            kind, law, int(n), args.ftol, args.per_bond, args.reference_max, args.line
+        )
         if parallel.rank() == 0:
             args.case_out.write_text(json.dumps(record, default=float))
         return

@@ -254,7 +254,9 @@ def test_contrast_cg_stops_early_and_recovery_reaches_ftol(law):
     attempts = result.options["attempts"]
     assert result.converged and attempts[-1]["force_norm"] <= ftol
     assert attempts[0]["stop_reason"] == "linesearch alpha is zero"
-    assert attempts[1]["min_style"] == "cg"  # a restart first
+    assert attempts[1]["min_style"] == "cg"  # a restart first, with a force-only line search
+    assert attempts[0]["line"] == "quadratic" and attempts[1]["line"] == "forcezero"
+    assert attempts[1]["why"].endswith("line search forcezero")
     assert len(attempts) >= 3 and attempts[-1]["min_style"] in ("hftn", "fire")
     for attempt in attempts:
         assert attempt["stop_reason"] in result.stop_reason

@@ -22,7 +22,10 @@ if it is above ``ftol``, runs LAMMPS again from the best positions reached, with
 machinery (a data file of those positions; the boundary exactly where it was; the same tables):
 
 1. the same ``min_style`` again while an attempt lowers the force norm tenfold, and once after a
-   line-search failure (a restart resets cg's conjugacy);
+   line-search failure (a restart resets cg's conjugacy), then with ``line forcezero``: the
+   energy-based line searches fail once the energy changes of a step fall below the round-off
+   of the total energy (measured: "linesearch alpha is zero" at |F| ~ 1e-4 for a 1e5-node
+   quartic and ~1e-3 for a 1e6-node harmonic network), forcezero needs forces only;
 2. then ``hftn``;
 3. then ``fire`` with the time step of :func:`stable_timestep`, ``0.1 / sqrt(lambda)`` with
    ``lambda`` a Gershgorin bound of the Hessian's largest eigenvalue (measured at contrast 1e6:
@@ -483,7 +486,7 @@ def relax(network: Network, springs: Springs, start: np.ndarray, *, ftol: float,
     logs: list[str] = []
     timings = {"write": 0.0, "lammps": 0.0, "parse": 0.0}
     best = None
-    x, style, why, note = start, opts.min_style, "requested", ""
+    x, style, line, why, note = start, opts.min_style, opts.line, "requested", ""
     used_iterations = used_evaluations = 0
     lammps_seconds = 0.0
     table_max = None
@@ -498,6 +501,7 @@ def relax(network: Network, springs: Springs, start: np.ndarray, *, ftol: float,
         run_opts = dataclasses.replace(
             opts,
             min_style=style,
+            line=line,
             maxiter=maxiter,
             maxeval=cap,
             etol=opts.etol if n == 1 else 0.0,  # recovery aims at ftol alone
@@ -559,6 +563,15 @@ def relax(network: Network, springs: Springs, start: np.ndarray, *, ftol: float,
         if style is None:
             note = why
             break
+        if (
+            line != "forcezero"
+            and stop in LINE_SEARCH_FAILURES
+            and style == attempts[-1]["min_style"]
+        ):
+            # The energy-based searches fail once the energy change of a step is below the
+            # round-off of the total energy (large networks: 1e5 nodes quartic, 1e6 harmonic,
+            # measured); forcezero looks for the zero of the force instead.
+            line, why = "forcezero", f"{why}, line search forcezero"
         previous = min(previous, force_norm)
         x = best["atoms"]["positions"]  # never restart from a worse point
 
@@ -597,6 +610,7 @@ def _record(n, opts, why, iterations, evaluations, stop, force_norm, folder=None
     record = {
         "attempt": n,
         "min_style": opts.min_style,
+        "line": opts.line,
         "why": why,
         "iterations": int(iterations),
         "evaluations": int(evaluations),
