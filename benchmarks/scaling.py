@@ -8,6 +8,9 @@ alone; with ``--ranks 2`` the case runs under ``mpiexec -n 2`` (the Python drive
 clock, rank 0):
 
 - ``generate``: ``lmpnet.make_network`` (lattices ``n x n``; class IV at the paper's density);
+- ``start (exact solve)``: with ``--start harmonic`` (default), ``relax(..., start="harmonic")``
+  first solves the harmonic (``c2``) problem exactly (one sparse LU, scipy's SuperLU): the
+  answer for the harmonic law, which LAMMPS then confirms, and a start for the quartic law;
 - ``write``: data file and deck (``Relaxed.timings["write"]``);
 - ``LAMMPS set-up + output``: instance, ``read_data``, ``init``, the dumps
   (``timings["lammps"]`` minus the minimization loop);
@@ -20,10 +23,13 @@ clock, rank 0):
   lengths (``lmpnet.analysis.rank``).
 
 The relaxation uses lmpnet's LAMMPS defaults except ``ftol`` (``--ftol``, default 1e-7; the
-paper-scale default 1e-10 is tighter than 1e-6 l_tri needs) and ``per_bond=False`` (bond forces
-from springs.py; ``--per-bond`` keeps LAMMPS's per-bond output). Its accuracy is measured, not
-assumed: after the timed stages (and after the peak memory is read) the same process runs the
-reference engine (exact sparse LU for the harmonic law, Newton for the quartic law, up to
+paper-scale default 1e-10 is tighter than 1e-6 l_tri needs), ``per_bond=False`` (bond forces
+from springs.py; ``--per-bond`` keeps LAMMPS's per-bond output), ``start`` (``--start``) and a
+LAMMPS ``timeout`` per relaxation (``--timeout``, 600 s). Quartic cases stop at ``--max-
+quartic`` nodes (1e5): cg's line search stops at an energy-precision floor there (|F| ~ 1e-4,
+measured), so the recovery attempts make 1e6 quartic runs take far longer. Accuracy is measured,
+not assumed: after the timed stages (and after the peak memory is read) the same process runs
+the reference engine (exact sparse LU for the harmonic law, Newton for the quartic law, up to
 ``--reference-max`` nodes) and reports the largest node displacement between the two, in units
 of ``l_tri``. Python-side stages are generate, write, parse, check and analysis.
 
@@ -57,6 +63,7 @@ import numpy as np
 from _common import RESULTS, fmt, loop_time, machine, markdown_table, save_json
 
 STAGES = (
+    "start (exact solve)",
     "generate",
     "write",
     "LAMMPS set-up + output",
@@ -85,9 +92,7 @@ def _peak_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def run_case(
-    kind: str, law: str, n: int, ftol: float, per_bond: bool, reference_max: int, line: str
-):
+def run_case(kind: str, law: str, n: int, args) -> dict:
     """One realization, every stage timed; returns the record (the same on every rank)."""
     import lmpnet
     from lmpnet.analysis import bond_lengths, degrees, pore_areas, rank
@@ -99,17 +104,26 @@ def run_case(
     net = network_for(kind, n)
     stages["generate"] = time.perf_counter() - t
     t = time.perf_counter()
-    options = {"ftol": ftol, "strict": False, "per_bond": per_bond, "line": line}
+    ftol, line, per_bond = args.ftol, args.line, args.per_bond
+    options = {
+        "ftol": ftol,
+        "strict": False,
+        "per_bond": per_bond,
+        "line": line,
+        "start": args.start,
+        "timeout": args.timeout,
+    }
     relaxed = lmpnet.relax(net, law, **options)
     wall = time.perf_counter() - t
     tim = relaxed.timings
     loop = loop_time(relaxed.log)
     stages |= {
+        "start (exact solve)": tim.get("start", 0.0),
         "write": tim["write"],
         "LAMMPS set-up + output": tim["lammps"] - loop,
         "minimize": loop,
         "parse": tim["parse"],
-        "check": wall - tim["total"],
+        "check": wall - tim["total"] - tim.get("start", 0.0),
     }
     t = time.perf_counter()
     sheared = shear(relaxed, 1e-3, **options)
@@ -139,6 +153,7 @@ def run_case(
         "iterations": relaxed.iterations,
         "attempts": [a["min_style"] + " " + a["stop_reason"] for a in relaxed.options["attempts"]],
         "line": line,
+        "start": args.start,
         "shear_iterations": sheared.iterations,
         "converged": bool(relaxed.converged and sheared.converged),
         "force_norm": relaxed.force_norm,
@@ -146,7 +161,7 @@ def run_case(
         "error": None,
         "reference_seconds": None,
     }
-    if net.n_nodes <= reference_max:
+    if net.n_nodes <= args.reference_max:
         t = time.perf_counter()
         exact = lmpnet.relax(net, law, "reference", ftol=1e-11, strict=False)
         record["reference_seconds"] = time.perf_counter() - t
@@ -176,6 +191,10 @@ def spawn(kind, law, n, ranks, args) -> dict:
             str(args.reference_max),
             "--line",
             args.line,
+            "--start",
+            args.start,
+            "--timeout",
+            str(args.timeout),
         ]
         if args.per_bond:
             command.append("--per-bond")
@@ -285,7 +304,8 @@ def report(records: list[dict], meta: dict, out: Path) -> None:
         "# Scaling: time and memory per stage against N",
         "",
         f"{meta['machine']}. Run {meta['date']}, {meta['wall']:.0f} s in all. LAMMPS cg, "
-        f"ftol {meta['ftol']:g}, per_bond {meta['per_bond']}; seed 1; one realization per case, "
+        f"ftol {meta['ftol']:g}, line {meta.get('line')}, start {meta.get('start')}, "
+        f"per_bond {meta['per_bond']}; seed 1; one realization per case, "
         "each in a fresh process. Times are wall seconds on rank 0; peak MB is the sum of the "
         "ranks' peak resident memory before the reference check; max error is the largest node "
         "displacement from the reference engine (l_tri units).",
@@ -400,8 +420,12 @@ def main(argv=None) -> None:
     parser.add_argument("--ftol", type=float, default=1e-7)
     parser.add_argument("--per-bond", action="store_true")
     parser.add_argument("--line", default="quadratic", help="LAMMPS min_modify line search")
+    parser.add_argument("--start", default="harmonic", choices=("positions", "harmonic"))
+    parser.add_argument("--timeout", type=float, default=600.0, help="LAMMPS seconds per relax")
+    parser.add_argument("--max-quartic", type=int, default=100_000, help="largest quartic N")
     parser.add_argument("--reference-max", type=int, default=1_100_000)
     parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--append", action="store_true", help="keep the cases of scaling.json")
     parser.add_argument("--out", type=Path, default=None)
     parser.add_argument("--from-json", type=Path, default=None)
     parser.add_argument("--case", nargs=3, metavar=("CLASS", "LAW", "N"), help=argparse.SUPPRESS)
@@ -412,9 +436,7 @@ def main(argv=None) -> None:
         from lmpnet.engines.lammps import parallel
 
         kind, law, n = args.case
-        record = run_case(
-            kind, law, int(n), args.ftol, args.per_bond, args.reference_max, args.line
-        )
+        record = run_case(kind, law, int(n), args)
         if parallel.rank() == 0:
             args.case_out.write_text(json.dumps(record, default=float))
         return
@@ -429,13 +451,21 @@ def main(argv=None) -> None:
         "date": time.strftime("%Y-%m-%d %H:%M"),
         "ftol": args.ftol,
         "per_bond": args.per_bond,
+        "start": args.start,
+        "line": args.line,
+        "timeout": args.timeout,
     }
     t0 = time.perf_counter()
     records = []
     path = out / "scaling.json"
+    if args.append and path.exists():  # add cases (e.g. 2 ranks) to an earlier run's table
+        earlier = json.loads(path.read_text())
+        records, meta["wall_before"] = earlier["records"], earlier["meta"]["wall"]
     for n in sizes:  # every case of one size before the next, so an interrupted run has a table
         for kind in args.classes:
             for law in args.laws:
+                if law == "quartic" and n > args.max_quartic:
+                    continue
                 for ranks in args.ranks:
                     record = spawn(kind, law, n, ranks, args)
                     records.append(record)
@@ -450,7 +480,7 @@ def main(argv=None) -> None:
                         ),
                         flush=True,
                     )
-                    meta["wall"] = time.perf_counter() - t0
+                    meta["wall"] = time.perf_counter() - t0 + meta.get("wall_before", 0.0)
                     save_json(path, {"meta": meta, "records": records})
                     report(records, meta, out)
     print(f"wrote {out / 'scaling.md'}")

@@ -35,8 +35,10 @@ from lmpnet.errors import ConvergenceError, ParameterError
 from lmpnet.network import Network
 from lmpnet.springs import Springs, check_law
 
-__all__ = ["ENGINES", "Relaxed", "force_floor", "relax"]
+__all__ = ["ENGINES", "STARTS", "Relaxed", "force_floor", "relax"]
 
+STARTS = ("positions", "harmonic")
+"""Where :func:`relax` starts the engine from (see its ``start`` argument)."""
 ENGINES = ("lammps", "reference")
 
 FLOOR_WARNING = 0.1
@@ -237,6 +239,7 @@ def relax(
     gamma: float = 0.0,
     ftol: float = 1e-10,
     strict: bool = True,
+    start: str = "positions",
     **options,
 ) -> Relaxed:
     """Relax ``network`` under ``law`` with the boundary nodes held.
@@ -256,6 +259,14 @@ def relax(
             a non-converged result says so.
         strict: raise :class:`~lmpnet.errors.ConvergenceError` (carrying the result) when not
             converged; with ``strict=False`` a warning is issued and the result returned.
+        start: where the engine starts: ``"positions"`` (the positions above, default) or
+            ``"harmonic"``: the interior moved to the exact minimum of the ``c2`` springs with
+            zero rest length and the boundary held (one sparse LU,
+            :func:`lmpnet.engines.reference.harmonic_solution`; its seconds are
+            ``timings["start"]``). For the harmonic law that is the answer and LAMMPS confirms
+            it in a few iterations: the fast path at scale, where cg needs O(sqrt(N))
+            iterations and its line search stops at an energy-precision floor (1e6 nodes:
+            |F| ~ 1e-3, measured). For the quartic law it saves ~15 % of the iterations.
         **options: engine options, see :func:`lmpnet.engines.lammps.relax` and
             :func:`lmpnet.engines.reference.relax`.
 
@@ -274,11 +285,20 @@ def relax(
         raise ParameterError(f"ftol = {ftol!r}; expected a finite tolerance > 0")
     if not np.isfinite(gamma):
         raise ParameterError(f"gamma = {gamma!r}; expected a finite strain")
-    start = network.positions if positions is None else network.check_positions(positions)
-    start = sheared_positions(network, start, gamma) if gamma else np.array(start)
+    if start not in STARTS:
+        raise ParameterError(f"start = {start!r}; expected one of {', '.join(STARTS)}")
+    x0 = network.positions if positions is None else network.check_positions(positions)
+    x0 = sheared_positions(network, x0, gamma) if gamma else np.array(x0)
     springs = Springs.of(network, law)
-    _check_start(springs, network, start)
-    floor = force_floor(springs, network, start)
+    _check_start(springs, network, x0)
+    start_seconds = {}
+    if start == "harmonic":
+        from lmpnet.engines.reference import harmonic_solution
+
+        t = time.perf_counter()
+        x0 = harmonic_solution(springs, network.interior, x0)
+        start_seconds["start"] = time.perf_counter() - t
+    floor = force_floor(springs, network, x0)
     if ftol < FLOOR_WARNING * floor:
         warnings.warn(
             f"ftol = {ftol:.3g} is far below the estimated round-off floor of the forces at the "
@@ -293,8 +313,9 @@ def relax(
     else:
         from lmpnet.engines.reference import relax as run
     t0 = time.perf_counter()
-    out = run(network, springs, start, ftol=ftol, **options)
-    out["timings"] = {**out.get("timings", {}), "total": time.perf_counter() - t0}
+    out = run(network, springs, x0, ftol=ftol, **options)
+    out["timings"] = {**out.get("timings", {}), "total": time.perf_counter() - t0, **start_seconds}
+    out["options"] = {**out.get("options", {}), "start": start}
 
     springs = out.get("simulated") or springs
     x = out.pop("positions")

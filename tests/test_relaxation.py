@@ -34,6 +34,22 @@ def test_gamma_shears_the_start(net):
     np.testing.assert_allclose(result.positions[net.boundary], expected[net.boundary], atol=1e-14)
 
 
+@pytest.mark.parametrize("law", ["harmonic", "quartic"])
+@pytest.mark.parametrize("gamma", [0.0, 0.05])
+def test_a_harmonic_start_reaches_the_same_minimum(net, law, gamma):
+    exact = lmpnet.relax(net, law, "reference", gamma=gamma, ftol=1e-11)
+    plain = lmpnet.relax(net, law, gamma=gamma)
+    warm = lmpnet.relax(net, law, gamma=gamma, start="harmonic")
+    assert warm.converged and warm.options["start"] == "harmonic" and warm.timings["start"] > 0
+    assert plain.options["start"] == "positions" and "start" not in plain.timings
+    assert np.linalg.norm(warm.positions - exact.positions) <= warm.error_bound + exact.error_bound
+    np.testing.assert_array_equal(warm.positions[net.boundary], plain.positions[net.boundary])
+    if law == "harmonic":  # the start is the minimum: LAMMPS only confirms it
+        assert warm.iterations <= 1 < plain.iterations
+    else:
+        assert warm.iterations < plain.iterations
+
+
 def test_bad_arguments_are_named(net):
     with pytest.raises(lmpnet.ParameterError, match="law = 'linear'"):
         lmpnet.relax(net, "linear")
@@ -43,6 +59,8 @@ def test_bad_arguments_are_named(net):
         lmpnet.relax(net, ftol=-1.0)
     with pytest.raises(lmpnet.ParameterError, match="gamma = nan"):
         lmpnet.relax(net, gamma=float("nan"))
+    with pytest.raises(lmpnet.ParameterError, match="start = 'exact'; expected one of"):
+        lmpnet.relax(net, start="exact")
     bad = net.positions.copy()
     bad[17] = [np.inf, 0.0]
     with pytest.raises(lmpnet.NetworkError, match=r"positions\[17\]"):
