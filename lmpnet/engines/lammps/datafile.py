@@ -133,9 +133,15 @@ def _first_use(of_edge: np.ndarray, n_types: int) -> tuple[np.ndarray, np.ndarra
     return new[of_edge], order
 
 
-def _rows(array: np.ndarray, line: str) -> str:
-    """Format the rows of a 2D array with the ``%`` format ``line``, in one call (no loop)."""
-    return ((line + "\n") * len(array)) % tuple(array.ravel().tolist())
+def _rows(array: np.ndarray, specs: list[str]) -> str:
+    """Format the rows of a 2D array, column ``j`` with the ``%`` format ``specs[j]``, in one
+    call (no loop). A column of exact zeros is written as the literal ``0`` (the same number,
+    parsed the same way, without a float conversion per row: e.g. zero rest lengths and ``z``).
+    """
+    zero = ~np.any(array != 0, axis=0)
+    line = " ".join("0" if z else spec for spec, z in zip(specs, zero, strict=True)) + "\n"
+    kept = array[:, ~zero]
+    return (line * len(array)) % tuple(kept.ravel().tolist())
 
 
 def write_data(
@@ -183,13 +189,13 @@ def write_data(
             coeffs = types.coefficients()
             table = np.column_stack([np.arange(1, types.n_types + 1), coeffs])
             out.write(f"\nBond Coeffs # {types.style}\n\n")
-            out.write(_rows(table, "%d" + " %.17g" * coeffs.shape[1]))
+            out.write(_rows(table, ["%d"] + ["%.17g"] * coeffs.shape[1]))
         out.write("\nAtoms # bond\n\n")
         atom_rows = np.column_stack([atoms.astype(float), x, np.zeros(n)])
-        out.write(_rows(atom_rows, "%d %d %d %.17g %.17g %.17g"))
+        out.write(_rows(atom_rows, ["%d", "%d", "%d", "%.17g", "%.17g", "%.17g"]))
         out.write("\nBonds\n\n")
         bonds = np.column_stack([np.arange(1, e + 1), types.of_edge, network.edges + 1])
-        out.write(_rows(bonds, "%d %d %d %d"))
+        out.write(_rows(bonds, ["%d"] * 4))
     return path
 
 
