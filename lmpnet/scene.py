@@ -21,6 +21,7 @@ are derived from it. An example (every key but ``measure.quantities`` has a defa
     name = "lammps"           # lammps | reference
     ftol = 1e-10              # on the 2-norm of the interior force vector (decides convergence)
     strict = true             # a realization that does not converge is an error
+    start = "positions"       # positions | harmonic (exact c2 minimum first: fast at scale)
     min_style = "cg"          # ... and every other field of LammpsOptions but workdir
     bond_style = "class2"     # harmonic law: harmonic | table; quartic law: class2 | table
 
@@ -77,7 +78,7 @@ from lmpnet.engines.lammps.tables import MAX_TABLE_TYPES
 from lmpnet.errors import ConvergenceError, ParameterError
 from lmpnet.generate import CLASSES, make_network
 from lmpnet.network import Network
-from lmpnet.relaxation import ENGINES, Relaxed, relax
+from lmpnet.relaxation import ENGINES, STARTS, Relaxed, relax
 from lmpnet.shear import AVERAGES, shear_modulus, stress_strain
 from lmpnet.springs import LAWS, Springs
 
@@ -253,6 +254,8 @@ class EngineSection:
         name: ``"lammps"`` or ``"reference"``.
         ftol: tolerance on the 2-norm of the interior force vector (decides convergence).
         strict: a relaxation that does not converge raises (else it warns).
+        start: where each relaxation starts, see :func:`lmpnet.relax` (``"positions"`` or
+            ``"harmonic"``).
         max_iterations: Newton steps of the reference engine (``reference`` only).
         lammps: the :class:`LammpsOptions` (``lammps`` only; any field but ``workdir`` may be
             set in the section, and LammpsOptions checks it).
@@ -261,6 +264,7 @@ class EngineSection:
     name: str = _field("lammps", Check("choice", ENGINES), "engine")
     ftol: float = _field(1e-10, Check("number", lo=0.0, lo_open=True), "force tolerance")
     strict: bool = _field(True, Check("bool"), "a non-converged relaxation is an error")
+    start: str = _field("positions", Check("choice", STARTS), "where relaxations start")
     max_iterations: int = _field(_NEWTON_STEPS, Check("integer", lo=0), "reference: Newton steps")
     lammps: LammpsOptions | None = None
 
@@ -653,6 +657,8 @@ def plan(scene: Scene) -> Plan:
     stages = tuple(s for s in STAGES if s in wanted)
     opts = scene.engine.lammps
     options = {"ftol": scene.engine.ftol, "strict": scene.engine.strict, **scene.engine.options}
+    if scene.engine.start != "positions":
+        options["start"] = scene.engine.start
     if opts is not None and "per_bond" in _LAMMPS_FIELDS:
         options["per_bond"] = per_bond  # the engine leaves per-bond output out when it can
     table = opts is not None and opts.style_for(scene.law.name) == "table"

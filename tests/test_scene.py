@@ -30,6 +30,7 @@ from lmpnet.engines.lammps.deck import COMMANDS
 from lmpnet.engines.lammps.engine import LINE_SEARCHES, MIN_STYLES
 from lmpnet.errors import ConvergenceError, ParameterError
 from lmpnet.generate import CLASSES
+from lmpnet.relaxation import STARTS
 from lmpnet.run import summarize
 from lmpnet.scene import (
     MEASURES,
@@ -195,7 +196,7 @@ STRING_KEYS = _string_keys()
 
 def test_the_string_keys_are_those_expected():
     expected = {"network.kind", "law.name", "law.D", "engine.name", "engine.min_style",
-                "engine.line", "engine.bond_style", "shear.average",
+                "engine.line", "engine.bond_style", "engine.start", "shear.average",
                 "measure.quantities"}  # fmt: skip
     assert set(STRING_KEYS) == expected
 
@@ -239,7 +240,7 @@ def test_injection_through_numbers_and_keys_fails(no_lammps, text, key):
 
 FIXED_NAMES = {*CLASSES, *LAWS, "class", "l0", "1", "lammps", "reference", *MIN_STYLES,
                *LINE_SEARCHES, *(s for styles in LAMMPS_STYLES.values() for s in styles),
-               *AVERAGES, *MEASURES}  # fmt: skip
+               *AVERAGES, *MEASURES, *STARTS}  # fmt: skip
 
 
 def _strings(value):
@@ -334,6 +335,11 @@ def test_plan_passes_the_scene_engine_options_to_relax():
     reference = load_scene(scene_text(engine="name = 'reference'\nmax_iterations = 7"))
     assert dict(plan(reference).relax_options) == {"ftol": 1e-10, "strict": True,
                                                    "max_iterations": 7}  # fmt: skip
+    warm = load_scene(scene_text(engine="start = 'harmonic'"))
+    assert plan(warm).relax_options["start"] == "harmonic"
+    assert "start" not in options  # the default start adds nothing
+    with pytest.raises(lmpnet.ParameterError, match=r"engine\.start"):
+        load_scene(scene_text(engine="start = 'exact'"))
 
 
 # -- one realization ----------------------------------------------------------------------------
