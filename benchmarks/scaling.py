@@ -117,6 +117,7 @@ def run_case(kind: str, law: str, n: int, args) -> dict:
     wall = time.perf_counter() - t
     tim = relaxed.timings
     loop = loop_time(relaxed.log)
+    relaxed_peak = _peak_mb()  # this rank's peak up to here: generate + relax
     stages |= {
         "start (exact solve)": tim.get("start", 0.0),
         "write": tim["write"],
@@ -128,12 +129,14 @@ def run_case(kind: str, law: str, n: int, args) -> dict:
     t = time.perf_counter()
     sheared = shear(relaxed, 1e-3, **options)
     stages["shear"] = time.perf_counter() - t
+    after = {"relax": relaxed_peak, "shear": _peak_mb()}
     t = time.perf_counter()
     lengths = bond_lengths(relaxed)
     degrees(relaxed)
     pores = pore_areas(relaxed)
     rank(lengths)
     stages["analysis"] = time.perf_counter() - t
+    after["analysis"] = _peak_mb()
     peak = parallel.on_root(_peak_mb)
     peaks = [peak] if parallel.world() is None else parallel.world().allgather(_peak_mb())
     record = {
@@ -150,6 +153,7 @@ def run_case(kind: str, law: str, n: int, args) -> dict:
         "python": sum(stages[s] for s in PYTHON_STAGES),
         "peak_mb": float(sum(peaks)),
         "peak_mb_ranks": peaks,
+        "peak_mb_rank0_after": after,
         "iterations": relaxed.iterations,
         "attempts": [a["min_style"] + " " + a["stop_reason"] for a in relaxed.options["attempts"]],
         "line": line,

@@ -11,7 +11,7 @@ import shapely
 
 import lmpnet
 import lmpnet.analysis.pores
-from lmpnet.analysis.pores import GRID, count_crossings, faces, plane_faces
+from lmpnet.analysis.pores import GRID, _revisits, count_crossings, faces, plane_faces
 from lmpnet.errors import NetworkError
 from lmpnet.generate import triangular_lattice
 
@@ -227,3 +227,11 @@ def test_the_fast_path_declines_what_it_cannot_prove(name, positions, edges):
 def test_docstring_examples():
     result = doctest.testmod(lmpnet.analysis.pores, raise_on_error=False)
     assert result.attempted > 0 and result.failed == 0
+
+
+def test_the_visit_check_does_not_wrap_around_in_int32():
+    # scipy labels faces in int32; 4295 * 10**6 wraps to 32704 in 32 bits, so face 4295 leaving
+    # node 0 and face 0 leaving node 32704 would look like one face visiting a node twice.
+    face = np.array([0, 4295], dtype=np.int32)
+    assert not _revisits(face, np.array([32704, 0]), 10**6)
+    assert _revisits(np.array([7, 7], dtype=np.int32), np.array([3, 3]), 10**6)

@@ -304,8 +304,7 @@ def plane_faces(positions: np.ndarray, edges: np.ndarray, min_length: float = GR
     n_faces = int(face.max()) + 1
     if n - m + n_faces != 2 or np.any(face[0::2] == face[1::2]):
         return None  # not genus 0, or a bridge / dangle (same face on both sides)
-    visits = np.sort(face * n + origin)
-    if np.any(visits[1:] == visits[:-1]):
+    if _revisits(face, origin, n):
         return None  # a face visits a node twice (blocks joined at one node)
     # Shoelace about each face's first vertex (absolute coordinates would lose ~eps |x|^2).
     first = np.full(n_faces, 2 * m)
@@ -333,6 +332,16 @@ def plane_faces(positions: np.ndarray, edges: np.ndarray, min_length: float = GR
         grid_size=None,
         method="plane",
     )
+
+
+def _revisits(face: np.ndarray, origin: np.ndarray, n: int) -> bool:
+    """True if some face has two half-edges leaving the same node.
+
+    Keys ``face * n + origin`` in int64: scipy's component labels are int32, in which the keys
+    of a 1e6-node network wrap around and collide (seen: relaxed class I, 1e6 nodes).
+    """
+    visits = np.sort(face.astype(np.int64) * n + origin)
+    return bool(np.any(visits[1:] == visits[:-1]))
 
 
 def _rings(x, origin, following, face, first, bounded) -> np.ndarray:
