@@ -231,6 +231,10 @@ def _exponent(records, key) -> float:
 
 
 def report(records: list[dict], meta: dict, out: Path) -> None:
+    latest = {}  # a case measured again (--append) replaces its earlier record
+    for r in records:
+        latest[(r["class"], r["law"], r["n_target"], r["ranks"])] = r
+    records = list(latest.values())
     ok = [r for r in records if "failed" not in r]
     rows = []
     for r in ok:
@@ -429,7 +433,9 @@ def main(argv=None) -> None:
     parser.add_argument("--max-quartic", type=int, default=100_000, help="largest quartic N")
     parser.add_argument("--reference-max", type=int, default=1_100_000)
     parser.add_argument("--quick", action="store_true")
-    parser.add_argument("--append", action="store_true", help="keep the cases of scaling.json")
+    parser.add_argument(
+        "--append", action="store_true", help="keep scaling.json's cases; re-measured ones replace"
+    )
     parser.add_argument("--out", type=Path, default=None)
     parser.add_argument("--from-json", type=Path, default=None)
     parser.add_argument("--case", nargs=3, metavar=("CLASS", "LAW", "N"), help=argparse.SUPPRESS)

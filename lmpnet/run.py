@@ -406,10 +406,19 @@ def run_scene(
         A :class:`RunReport`; its ``failed`` realizations are in the store as failures.
 
     Raises:
-        ParameterError: a bad ``processes``.
+        ParameterError: a bad ``processes``, or a call under ``mpiexec`` with several ranks.
         ValueError: the store holds another scene's run.
         ImportError: ``scheduler`` given without Dask's ``distributed``.
     """
+    from lmpnet.engines.lammps import parallel
+
+    if parallel.launched() and parallel.size() > 1:
+        raise ParameterError(
+            f"run_scene under mpiexec ({parallel.size()} ranks): a scene's realizations are "
+            "spread over processes or a Dask cluster, each one a serial LAMMPS run; to run one "
+            "large network on MPI ranks, call lmpnet.relax / lmpnet.shear from a script under "
+            "mpiexec (README, Scale and MPI)"
+        )
     t0 = time.perf_counter()
     processes = _check_processes(processes)
     plan_ = plan(scene)

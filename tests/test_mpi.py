@@ -118,6 +118,22 @@ def test_an_error_on_rank_0_is_raised_on_every_rank_instead_of_hanging(tmp_path)
     assert out.count("NetworkError on this rank") == 2
 
 
+def test_a_scene_run_under_mpiexec_is_refused_with_a_pointer(tmp_path):
+    script = (
+        "import lmpnet.run, lmpnet.scene\n"
+        "from lmpnet.engines.lammps import parallel\n"
+        "try:\n"
+        "    lmpnet.run.run_scene(lmpnet.scene.load_scene('quick'), 'quick.h5')\n"
+        "except lmpnet.ParameterError as error:\n"
+        "    open(f'refused-{parallel.rank()}.txt', 'w').write(str(error))\n"
+    )
+    _run_driver(tmp_path, script)
+    for rank in (0, 1):
+        text = (tmp_path / f"refused-{rank}.txt").read_text()
+        assert text.startswith("run_scene under mpiexec (2 ranks)") and "lmpnet.relax" in text
+    assert not (tmp_path / "quick.h5").exists()
+
+
 def test_serial_runs_have_no_communicator():
     assert parallel.world() is None and parallel.rank() == 0 and parallel.size() == 1
     assert parallel.on_root(sum, [1, 2]) == 3
