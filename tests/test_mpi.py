@@ -51,13 +51,14 @@ DRIVER = textwrap.dedent(
 FAILING_DRIVER = textwrap.dedent(
     """
     import lmpnet
+    from lmpnet.engines.lammps import parallel
     from lmpnet.errors import NetworkError
 
     network = lmpnet.make_network("IV", seed=3)  # has bonds that relax onto length 0
     try:
         lmpnet.relax(network, law="quartic", engine="lammps", bond_style="table")
     except NetworkError as error:
-        print("NetworkError on this rank:", str(error)[:40])
+        open(f"caught-{parallel.rank()}.txt", "w").write(str(error))
     """
 )
 
@@ -114,8 +115,9 @@ def test_the_shear_modulus_agrees_with_one_rank_within_its_bound(runs):
 
 
 def test_an_error_on_rank_0_is_raised_on_every_rank_instead_of_hanging(tmp_path):
-    out = _run_driver(tmp_path, FAILING_DRIVER)
-    assert out.count("NetworkError on this rank") == 2
+    _run_driver(tmp_path, FAILING_DRIVER)  # returns: no rank waited forever
+    for rank in (0, 1):
+        assert "relax to length 0" in (tmp_path / f"caught-{rank}.txt").read_text()
 
 
 def test_a_scene_run_under_mpiexec_is_refused_with_a_pointer(tmp_path):
