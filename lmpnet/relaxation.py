@@ -263,10 +263,11 @@ def relax(
             ``"harmonic"``: the interior moved to the exact minimum of the ``c2`` springs with
             zero rest length and the boundary held (one sparse LU,
             :func:`lmpnet.engines.reference.harmonic_solution`; its seconds are
-            ``timings["start"]``). For the harmonic law that is the answer and LAMMPS confirms
-            it in a few iterations: the fast path at scale, where cg needs O(sqrt(N))
-            iterations and its line search stops at an energy-precision floor (1e6 nodes:
-            |F| ~ 1e-3, measured). For the quartic law it saves ~15 % of the iterations.
+            ``timings["start"]``; the choice is ``options["relax_start"]``). For the harmonic
+            law that is the answer and LAMMPS confirms it in a few iterations: the fast path
+            at scale, where cg needs O(sqrt(N)) iterations and its line search stops at an
+            energy-precision floor (1e6 nodes: |F| ~ 1e-3, measured). For the quartic law it
+            saves ~15 % of the iterations.
         **options: engine options, see :func:`lmpnet.engines.lammps.relax` and
             :func:`lmpnet.engines.reference.relax`.
 
@@ -315,7 +316,7 @@ def relax(
     t0 = time.perf_counter()
     out = run(network, springs, x0, ftol=ftol, **options)
     out["timings"] = {**out.get("timings", {}), "total": time.perf_counter() - t0, **start_seconds}
-    out["options"] = {**out.get("options", {}), "start": start}
+    out["options"] = {**out.get("options", {}), "relax_start": start}
 
     springs = out.get("simulated") or springs
     x = out.pop("positions")

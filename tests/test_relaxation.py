@@ -40,8 +40,10 @@ def test_a_harmonic_start_reaches_the_same_minimum(net, law, gamma):
     exact = lmpnet.relax(net, law, "reference", gamma=gamma, ftol=1e-11)
     plain = lmpnet.relax(net, law, gamma=gamma)
     warm = lmpnet.relax(net, law, gamma=gamma, start="harmonic")
-    assert warm.converged and warm.options["start"] == "harmonic" and warm.timings["start"] > 0
-    assert plain.options["start"] == "positions" and "start" not in plain.timings
+    assert (
+        warm.converged and warm.options["relax_start"] == "harmonic" and warm.timings["start"] > 0
+    )
+    assert plain.options["relax_start"] == "positions" and "start" not in plain.timings
     assert np.linalg.norm(warm.positions - exact.positions) <= warm.error_bound + exact.error_bound
     np.testing.assert_array_equal(warm.positions[net.boundary], plain.positions[net.boundary])
     if law == "harmonic":  # the start is the minimum: LAMMPS only confirms it
