@@ -186,10 +186,10 @@ def test_the_fast_path_finds_the_faces_noding_finds(kind, relaxed):
     net = lmpnet.make_network(kind, seed=2)
     x = lmpnet.relax(net, "harmonic", "reference").positions if relaxed else net.positions
     fast, slow = faces(x, net.edges), faces(x, net.edges, method="noding")
-    if kind == "IV" or net.lengths(x).min() < GRID:
-        # Crossings (IV), or pieces collapsed onto a point (twin nodes): the fast path declines.
+    if kind == "IV":  # crossing edges (and pieces collapsed onto lines): the fast path declines
         assert fast.method == "noding" and plane_faces(x, net.edges) is None
         return
+    # Relaxed III has twin nodes collapsed onto a point: contracted, as snap rounding does.
     assert fast.method == "plane" and slow.method == "noding"
     assert fast.n_faces == slow.n_faces and slow.n_crossings == 0
     # Snap rounding moves vertices by <= GRID / 2: areas agree to ~GRID l_tri^2.
@@ -208,7 +208,6 @@ def test_the_fast_path_finds_the_faces_noding_finds(kind, relaxed):
          [*SQUARE_EDGES, [1, 4], [4, 5], [5, 6], [6, 4]]),
         ("two triangles at one node", np.array([[0, 0], [1, 0], [0, 1], [-1, 0], [0, -1.0]]),
          [[0, 1], [1, 2], [2, 0], [0, 3], [3, 4], [4, 0]]),
-        ("zero-length edge", np.vstack([UNIT_SQUARE, [[1.0, 1.0]]]), [*SQUARE_EDGES, [2, 4]]),
         ("overlapping edges", np.array([[0, 0], [1, 0], [2, 0], [1, 1.0]]),
          [[0, 1], [0, 2], [1, 3], [2, 3], [0, 3]]),
         ("two pieces", np.vstack([UNIT_SQUARE, UNIT_SQUARE + 3]),
@@ -227,6 +226,17 @@ def test_the_fast_path_declines_what_it_cannot_prove(name, positions, edges):
 def test_docstring_examples():
     result = doctest.testmod(lmpnet.analysis.pores, raise_on_error=False)
     assert result.attempted > 0 and result.failed == 0
+
+
+def test_a_collapsed_edge_is_contracted_as_snap_rounding_does():
+    # Node 4 sits on node 2 (a twin pulled onto it), joined to 2 and to 2's neighbours 1 and 3.
+    x = np.vstack([UNIT_SQUARE, UNIT_SQUARE[2] + [4e-10, 0.0]])
+    edges = [*SQUARE_EDGES, [2, 4], [4, 1], [4, 3]]
+    fast = faces(x, edges)
+    assert fast.method == "plane" and fast.n_edges == 7 and fast.n_segments == 4
+    slow = faces(x, edges, method="noding")
+    assert fast.n_faces == slow.n_faces == 1
+    np.testing.assert_allclose(fast.areas, slow.areas, atol=10 * GRID)
 
 
 def test_the_visit_check_does_not_wrap_around_in_int32():

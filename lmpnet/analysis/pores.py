@@ -42,6 +42,7 @@ Nothing here is normalized: areas are in the units of ``positions`` squared; see
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -260,19 +261,43 @@ def plane_faces(positions: np.ndarray, edges: np.ndarray, min_length: float = GR
     ties of direction, a disconnected graph, a face visiting a node twice): :func:`faces` then
     nodes the drawing with shapely. The faces are the same either way (tested); this path is
     exact (no snap rounding), so ``grid_size`` is None in its result. Edges shorter than
-    ``min_length`` (collapsed pieces of relaxed networks) also go to noding, whose snap rounding
-    on a grid of that size merges them the same way every time.
+    ``min_length`` (pieces of relaxed networks collapsed onto a point) are contracted first, as
+    snap rounding on a grid of that size merges them, and the repeated edges dropped
+    (``n_segments`` counts the edges left); a drawing that is still not a plane embedding
+    (pieces collapsed onto a line cross or overlap) goes to noding.
     """
     x, e = _check(positions, edges)
+    if e.shape[0] == 0 or np.any(e[:, 0] == e[:, 1]):
+        return None
+    d = x[e[:, 1]] - x[e[:, 0]]
+    short = np.hypot(d[:, 0], d[:, 1]) < max(min_length, np.finfo(float).tiny)
+    if not short.any():
+        return _plane(x, e)
+    # Collapsed pieces (twin nodes pulled onto one point): contract every edge shorter than
+    # min_length, as snap rounding on that grid would, and drop the repeated edges this makes.
+    n = x.shape[0]
+    _, label = connected_components(
+        coo_matrix((np.ones(int(short.sum())), (e[short, 0], e[short, 1])), shape=(n, n)),
+        directed=False,
+    )
+    first = np.full(label.max() + 1, n)
+    np.minimum.at(first, label, np.arange(n))
+    merged = np.sort(label[e], axis=1)
+    merged = np.unique(merged[merged[:, 0] != merged[:, 1]], axis=0)
+    faces_ = _plane(x[first], merged)
+    if faces_ is None:
+        return None
+    return dataclasses.replace(faces_, n_edges=int(e.shape[0]))
+
+
+def _plane(x: np.ndarray, e: np.ndarray) -> Faces | None:
+    """:func:`plane_faces` of a drawing with no edge shorter than its ``min_length``."""
     n, m = x.shape[0], e.shape[0]
-    if m == 0 or np.any(e[:, 0] == e[:, 1]):
+    if m == 0:
         return None
     origin = e.reshape(-1)  # half-edge 2b: e[b,0] -> e[b,1]; 2b + 1 the reverse
     target = e[:, ::-1].reshape(-1)
     d = x[target] - x[origin]
-    lengths = np.hypot(d[:, 0], d[:, 1])
-    if np.any(lengths == 0) or np.any(lengths < min_length):
-        return None
     if np.any(np.bincount(origin, minlength=n) == 0):
         return None  # isolated nodes: not one connected drawing
     angle = np.arctan2(d[:, 1], d[:, 0])
