@@ -63,8 +63,8 @@ import numpy as np
 from _common import RESULTS, fmt, loop_time, machine, markdown_table, save_json
 
 STAGES = (
-    "start (exact solve)",
     "generate",
+    "start (exact solve)",
     "write",
     "LAMMPS set-up + output",
     "minimize",
@@ -230,10 +230,15 @@ def _exponent(records, key) -> float:
     return float(np.polyfit(n, y, 1)[0])
 
 
+def _case(r: dict) -> tuple:
+    """(class, law, start, ranks): the series a record belongs to."""
+    return (r["class"], r["law"], r.get("start", "harmonic"), r["ranks"])
+
+
 def report(records: list[dict], meta: dict, out: Path) -> None:
     latest = {}  # a case measured again (--append) replaces its earlier record
     for r in records:
-        latest[(r["class"], r["law"], r["n_target"], r["ranks"])] = r
+        latest[(*_case(r), r["n_target"])] = r
     records = list(latest.values())
     ok = [r for r in records if "failed" not in r]
     rows = []
@@ -241,15 +246,14 @@ def report(records: list[dict], meta: dict, out: Path) -> None:
         s = r["stages"]
         rows.append(
             [
-                r["class"],
-                r["law"],
-                r["ranks"],
+                *_case(r),
                 r["n_nodes"],
                 r["n_edges"],
                 *(fmt(s[k], ".3g") for k in STAGES),
                 fmt(r["total"], ".3g"),
                 f"{100 * r['python'] / r['total']:.1f}",
                 f"{r['peak_mb']:.0f}",
+                fmt(r.get("peak_mb_rank0_after", {}).get("relax"), ".0f"),
                 r["iterations"],
                 fmt(r["error"], ".1e"),
                 "yes" if r["converged"] else "no",
@@ -258,6 +262,7 @@ def report(records: list[dict], meta: dict, out: Path) -> None:
     header = [
         "class",
         "law",
+        "start",
         "ranks",
         "N",
         "E",
@@ -265,16 +270,15 @@ def report(records: list[dict], meta: dict, out: Path) -> None:
         "total (s)",
         "Python %",
         "peak MB",
+        "peak MB after relax (rank 0)",
         "iterations",
         "max error",
         "converged",
     ]
-    groups = sorted({(r["class"], r["law"], r["ranks"]) for r in ok})
+    groups = sorted({_case(r) for r in ok})
     fits = []
     for g in groups:
-        sub = sorted(
-            (r for r in ok if (r["class"], r["law"], r["ranks"]) == g), key=lambda r: r["n_nodes"]
-        )
+        sub = sorted((r for r in ok if _case(r) == g), key=lambda r: r["n_nodes"])
         fits.append(
             [
                 *g,
@@ -290,14 +294,13 @@ def report(records: list[dict], meta: dict, out: Path) -> None:
                 q
                 for q in ok
                 if q["ranks"] == 2
-                and (q["class"], q["law"], q["n_nodes"]) == (r["class"], r["law"], r["n_nodes"])
+                and (*_case(q)[:3], q["n_nodes"]) == (*_case(r)[:3], r["n_nodes"])
             ]
             if twin:
                 q = twin[0]
                 ratio_rows.append(
                     [
-                        r["class"],
-                        r["law"],
+                        *_case(r)[:3],
                         r["n_nodes"],
                         fmt(r["stages"]["minimize"], ".3g"),
                         fmt(q["stages"]["minimize"], ".3g"),
@@ -318,14 +321,14 @@ def report(records: list[dict], meta: dict, out: Path) -> None:
         "ranks' peak resident memory before the reference check; max error is the largest node "
         "displacement from the reference engine (l_tri units).",
         "",
-        markdown_table(header, rows, "lllrr" + "r" * (len(header) - 5)),
+        markdown_table(header, rows, "llllrr" + "r" * (len(header) - 6)),
         "",
         "## Growth exponents (slope of log time against log N, sizes >= 5e3)",
         "",
         markdown_table(
-            ["class", "law", "ranks", *STAGES, "total", "peak MB"],
+            ["class", "law", "start", "ranks", *STAGES, "total", "peak MB"],
             fits,
-            "lll" + "r" * (len(STAGES) + 2),
+            "llll" + "r" * (len(STAGES) + 2),
         ),
     ]
     if ratio_rows:
@@ -337,6 +340,7 @@ def report(records: list[dict], meta: dict, out: Path) -> None:
                 [
                     "class",
                     "law",
+                    "start",
                     "N",
                     "minimize 1 rank",
                     "minimize 2 ranks",
@@ -346,7 +350,7 @@ def report(records: list[dict], meta: dict, out: Path) -> None:
                     "ratio",
                 ],
                 ratio_rows,
-                "lllrrrrrr",
+                "llllrrrrrr",
             ),
         ]
     if failed:
@@ -368,44 +372,44 @@ def plot(records: list[dict], path: Path) -> None:
     import matplotlib.pyplot as plt
 
     fig, (ax_t, ax_m) = plt.subplots(1, 2, figsize=(12, 4.8))
-    cases = sorted({(r["class"], r["law"], r["ranks"]) for r in records})
-    target = [c for c in cases if c[:2] == ("II", "harmonic")] or cases[:1]
+    cases = sorted({_case(r) for r in records})
+    target = [c for c in cases if c[:3] == ("II", "harmonic", "harmonic")] or cases[:1]
     for case in target:
-        sub = sorted(
-            (r for r in records if (r["class"], r["law"], r["ranks"]) == case),
-            key=lambda r: r["n_nodes"],
-        )
+        sub = sorted((r for r in records if _case(r) == case), key=lambda r: r["n_nodes"])
         n = [r["n_nodes"] for r in sub]
         for stage in STAGES:
             y = [max(r["stages"][stage], 1e-4) for r in sub]
             ax_t.loglog(
                 n,
                 y,
-                "o-" if case[2] == 1 else "s--",
+                "o-" if case[3] == 1 else "s--",
                 ms=3,
-                label=f"{stage} ({case[2]} rank{'s' * (case[2] > 1)})",
+                label=f"{stage} ({case[3]} rank{'s' * (case[3] > 1)})",
             )
         ax_t.loglog(
             n,
             [r["total"] for r in sub],
-            "k-" if case[2] == 1 else "k--",
+            "k-" if case[3] == 1 else "k--",
             lw=2,
-            label=f"total ({case[2]} rank{'s' * (case[2] > 1)})",
+            label=f"total ({case[3]} rank{'s' * (case[3] > 1)})",
         )
     ax_t.axhline(300, color="r", lw=0.8, ls=":")
-    ax_t.set(xlabel="nodes N", ylabel="wall seconds", title="class II, harmonic: time per stage")
+    ax_t.set(
+        xlabel="nodes N",
+        ylabel="wall seconds",
+        title="class II, harmonic, start=harmonic: time per stage (5 min dotted)",
+    )
     ax_t.legend(fontsize=6, ncol=2)
     for case in cases:
-        sub = sorted(
-            (r for r in records if (r["class"], r["law"], r["ranks"]) == case),
-            key=lambda r: r["n_nodes"],
-        )
+        sub = sorted((r for r in records if _case(r) == case), key=lambda r: r["n_nodes"])
+        if len(sub) < 2:
+            continue
         ax_m.loglog(
             [r["n_nodes"] for r in sub],
             [r["peak_mb"] for r in sub],
             "o-",
             ms=3,
-            label=" ".join(map(str, case[:2])) + f" ({case[2]})",
+            label=f"{case[0]} {case[1]}, start {case[2]}, {case[3]} rank(s)",
         )
     ax_m.axhline(4096, color="r", lw=0.8, ls=":")
     ax_m.set(

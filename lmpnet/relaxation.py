@@ -294,10 +294,11 @@ def relax(
     _check_start(springs, network, x0)
     start_seconds = {}
     if start == "harmonic":
+        from lmpnet.engines.lammps import parallel
         from lmpnet.engines.reference import harmonic_solution
 
-        t = time.perf_counter()
-        x0 = harmonic_solution(springs, network.interior, x0)
+        t = time.perf_counter()  # under mpiexec: one LU on rank 0, not one per rank
+        x0 = parallel.on_root(harmonic_solution, springs, network.interior, x0)
         start_seconds["start"] = time.perf_counter() - t
     floor = force_floor(springs, network, x0)
     if ftol < FLOOR_WARNING * floor:
