@@ -19,6 +19,7 @@ from __future__ import annotations
 import functools
 import os
 import pickle
+import time
 from collections.abc import Callable
 
 __all__ = ["broadcast", "launched", "on_root", "rank", "size", "world"]
@@ -78,10 +79,24 @@ def on_root(function: Callable, *args, **kwargs):
             outcome = (True, function(*args, **kwargs))
         except Exception as error:  # re-raised below, on every rank
             outcome = (False, error if _picklable(error) else RuntimeError(repr(error)))
+    _idle_until_all_arrive(comm)
     ok, value = comm.bcast(outcome, root=0)
     if not ok:
         raise value
     return value
+
+
+def _idle_until_all_arrive(comm, interval: float = 0.002) -> None:
+    """A barrier that sleeps while it waits.
+
+    The other ranks wait here while rank 0 writes or reads files. A blocking MPI call would
+    spin: mpich polls at 100 % CPU, which on a machine with as many cores as ranks (or with
+    hyperthreads) takes the core that rank 0 works on (measured: rank 0's Python stages ran
+    2x slower beside a spinning rank 1 at 1e6 nodes).
+    """
+    request = comm.Ibarrier()
+    while not request.Test():
+        time.sleep(interval)
 
 
 def _picklable(value) -> bool:
