@@ -142,6 +142,21 @@ def calibration_text(meta: dict) -> str:
     )
 
 
+def pin_to_one_core() -> int | None:
+    """Bind this process to one CPU (the highest it may use) and return it; None if unsupported.
+
+    Threads and processes started afterwards inherit the binding, so no library (XLA's thread
+    pool, a solver's OpenMP or BLAS threads) can run on two cores at once: the wall time of a
+    multi-threaded peer then compares fairly with one-threaded LAMMPS. Call it before the
+    libraries start their threads. The CPU time is unaffected.
+    """
+    if not hasattr(os, "sched_setaffinity"):
+        return None
+    cpu = max(os.sched_getaffinity(0))
+    os.sched_setaffinity(0, {cpu})
+    return cpu
+
+
 def load_average() -> float:
     return os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
 

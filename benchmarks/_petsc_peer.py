@@ -3,7 +3,8 @@
 Run by ``peers.py`` under the *system* Python (Debian's ``python3-petsc4py``, which is not in
 lmpnet's venv and needs ``PETSC_DIR`` pointing at the PETSc build it was made for)::
 
-    PETSC_DIR=/usr/lib/petscdir/petsc3.18/x86_64-linux-gnu-real python3 _petsc_peer.py in.npz out.npz
+    PETSC_DIR=/usr/lib/petscdir/petsc3.18/x86_64-linux-gnu-real \
+        python3 _petsc_peer.py in.npz out.npz
 
 ``in.npz`` holds the problem, written by ``peers.py``: ``start`` (N, 2) starting positions
 (the held nodes stay there), ``held`` (N,) bool, ``edges`` (E, 2), the per-spring coefficients
@@ -25,8 +26,10 @@ Newton step fills its values with one ``bincount``. The solver is
 ``-snes_atol atol -snes_rtol 0 -snes_stol 0``: SNES stops when ``|F|_2 < atol``.
 
 ``out.npz`` gets ``positions`` (N, 2), ``iterations``, ``reason`` (SNES converged reason),
-``fnorms`` (|F|_2 after each iteration, the start first), ``times`` (seconds into the solve at
-each of those), optionally ``iterates`` (the positions at each of those), and the clocks, wall
+``fnorms`` (|F|_2 after each iteration, the start first), ``times`` and ``cpu_times`` (wall and
+CPU seconds into the solve at each of those, taken by the SNES monitor, i.e. next to the
+convergence test that would stop a run with ``atol`` there), optionally ``iterates`` (the
+positions at each of those), and the clocks, wall
 and CPU: ``import`` (numpy and petsc4py, with ``PETSc`` initialized), ``setup`` (pattern,
 matrix, vectors, SNES, options), ``solve`` (``snes.solve``: every residual and Jacobian
 assembly, the LU factorizations and solves), ``assemble`` (residual and Jacobian callbacks
@@ -155,10 +158,11 @@ def main(path_in: str, path_out: str) -> None:
         pmat.assemble()
         problem.assemble_seconds += time.perf_counter() - t
 
-    fnorms, times, iterates = [], [], []
+    fnorms, times, cpu_times, iterates = [], [], [], []
 
     def monitor(snes, its, fnorm):
         times.append(time.perf_counter() - t_solve)
+        cpu_times.append(time.process_time() - c_solve)
         fnorms.append(float(fnorm))
         if record:
             iterates.append(problem.positions(snes.getSolution().getArray(readonly=True)))
@@ -196,6 +200,7 @@ def main(path_in: str, path_out: str) -> None:
         "function_evaluations": snes.getFunctionEvaluations(),
         "fnorms": np.array(fnorms),
         "times": np.array(times),
+        "cpu_times": np.array(cpu_times),
         "import_wall": IMPORT_WALL,
         "import_cpu": IMPORT_CPU,
         "setup_wall": setup_wall,
