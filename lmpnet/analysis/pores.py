@@ -31,10 +31,12 @@ sum over its half-edges. This is the drawing's face structure exactly when it is
 embedding, which is checked, not assumed: the graph is connected, Euler's formula
 ``V - E + F = 2`` holds, exactly one face (the outer one) is negatively oriented, and the bounded
 faces' areas add up to the outer one's to round-off (a crossing makes two faces overlap, so
-their sum would exceed it). Drawings with zero-length edges, two edges leaving a node in the
+their sum would exceed it). Edges shorter than the grid (twin nodes collapsed onto one point)
+are contracted first, as snap rounding would. Drawings with two edges leaving a node in the
 same direction, bridges or dangles (an edge with the same face on both sides), or a face that
-visits a node twice go to the noding path. Vectorized numpy and one ``connected_components``;
-~0.5 s for 3e5 edges instead of ~25 s (measured), and linear in ``E`` (up to the sort).
+visits a node twice go to the noding path. Vectorized numpy and scipy's
+``connected_components``; measured ~1 s for 3e5 edges instead of ~30 s, 3 s for 3e6 edges
+instead of 160 s and 7 GB, linear in ``E`` up to the sorts.
 
 Nothing here is normalized: areas are in the units of ``positions`` squared; see
 :func:`lmpnet.analysis.measures.pore_areas` for areas over ``A0 = sqrt(3)/4 l_tri^2``.
@@ -298,8 +300,11 @@ def _plane(x: np.ndarray, e: np.ndarray) -> Faces | None:
     origin = e.reshape(-1)  # half-edge 2b: e[b,0] -> e[b,1]; 2b + 1 the reverse
     target = e[:, ::-1].reshape(-1)
     d = x[target] - x[origin]
-    if np.any(np.bincount(origin, minlength=n) == 0):
-        return None  # isolated nodes: not one connected drawing
+    pieces, _ = connected_components(
+        coo_matrix((np.ones(m), (e[:, 0], e[:, 1])), shape=(n, n)), directed=False
+    )
+    if pieces != 1:
+        return None  # not one connected drawing (isolated nodes included)
     angle = np.arctan2(d[:, 1], d[:, 0])
     order = np.lexsort((angle, origin))  # around each node, counterclockwise
     o_sorted, a_sorted = origin[order], angle[order]
@@ -315,13 +320,6 @@ def _plane(x: np.ndarray, e: np.ndarray) -> Faces | None:
     node = origin[twin]
     clockwise = start[node] + (p - start[node] - 1) % count[node]
     following = order[clockwise]
-    if (
-        connected_components(
-            coo_matrix((np.ones(m), (e[:, 0], e[:, 1])), shape=(n, n)), directed=False
-        )[0]
-        != 1
-    ):
-        return None
     _, face = connected_components(
         coo_matrix((np.ones(2 * m), (np.arange(2 * m), following)), shape=(2 * m, 2 * m)),
         directed=True, connection="strong",
