@@ -151,20 +151,9 @@ def node_error(x: np.ndarray, ref: np.ndarray) -> float:
 
 
 def stability_limit(springs: Springs, net) -> float:
-    """``2 / sqrt(lambda)``: velocity Verlet's stable step for unit masses at the start.
-
-    ``lambda = 2 max_i sum_{b at i} kappa_b`` (``kappa_b = max(|e''|, |t / l|)``) bounds the
-    largest Hessian eigenvalue (Gershgorin: each spring puts a block of norm <= kappa_b on the
-    diagonal and one off it in the rows of both its nodes).
-    """
-    l = np.linalg.norm(springs.bond_vectors(net.positions), axis=1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t_over_l = np.where(l > 0, springs.bond_tension(l) / np.where(l > 0, l, 1.0), springs.c2)
-    kappa = np.maximum(np.abs(springs.bond_curvature(l)), np.abs(t_over_l))
-    row = np.zeros(net.n_nodes)
-    np.add.at(row, net.edges[:, 0], kappa)
-    np.add.at(row, net.edges[:, 1], kappa)
-    return float(2.0 / np.sqrt(2.0 * row.max()))
+    """``2 / sqrt(lambda)``: velocity Verlet's stable step for unit masses at the start, with
+    ``lambda`` the Gershgorin bound of :meth:`lmpnet.springs.Springs.hessian_bound`."""
+    return float(2.0 / np.sqrt(springs.hessian_bound(net.positions)))
 
 
 class Case:

@@ -197,6 +197,21 @@ class Springs:
         off = off + off.T
         return (off - sp.diags(np.asarray(off.sum(axis=1)).ravel())).tocsr()
 
+    def hessian_bound(self, x: np.ndarray) -> float:
+        r"""Gershgorin bound ``lambda = 2 max_i sum_{b at i} kappa_b`` on the Hessian's largest
+        eigenvalue at ``x``, with ``kappa_b = max(|e''|, |t / l|)`` (``t / l -> c2`` at
+        ``l = 0``): each spring puts a block of norm ``<= kappa_b`` on the diagonal and one off
+        it in the rows of both its nodes.
+        """
+        l = np.linalg.norm(self.bond_vectors(x), axis=1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t_over_l = np.where(l > 0, self.bond_tension(l) / np.where(l > 0, l, 1.0), self.c2)
+        kappa = np.maximum(np.abs(self.bond_curvature(l)), np.abs(t_over_l))
+        row = np.zeros(self.n_nodes)
+        np.add.at(row, self.edges[:, 0], kappa)
+        np.add.at(row, self.edges[:, 1], kappa)
+        return float(2.0 * row.max())
+
     def convexity(self, interior: np.ndarray) -> float:
         r"""Strong-convexity modulus ``mu`` of the energy in the ``interior`` coordinates, or NaN.
 

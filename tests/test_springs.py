@@ -173,6 +173,15 @@ def test_hessian_symmetric_and_forces_balanced(name, network, law):
     assert abs(torque) <= 4 * EPS * f_scale * np.abs(x).max()
 
 
+@pytest.mark.parametrize(("name", "network", "law"), FD_CASES, ids=[c[0] for c in FD_CASES])
+def test_hessian_bound_bounds_the_spectrum(name, network, law):
+    springs = Springs.of(network, law)
+    x = deformed(network, 5)
+    eigenvalues = np.linalg.eigvalsh(springs.hessian(x).toarray())
+    bound = springs.hessian_bound(x)
+    assert np.abs(eigenvalues).max() <= bound * (1 + 1e-12)
+
+
 def test_each_bond_force_pair_cancels():
     springs = Springs.of(two_nodes(1.0, 2.0, True, 0.3), "quartic")
     f = springs.forces(np.array([[0.1, 0.4], [1.7, -0.2]]))

@@ -392,19 +392,12 @@ def _lammps_extras(thermo: dict) -> dict:
 def stable_timestep(springs: Springs, network: Network, positions: np.ndarray) -> float:
     r"""A fire/quickmin time step for unit masses: ``0.1 / sqrt(lambda)``.
 
-    ``lambda = 2 max_i sum_{b at i} kappa_b`` bounds the largest eigenvalue of the Hessian
-    (Gershgorin), with ``kappa_b = max(|e''|, |t / l|)`` at ``positions``. Velocity Verlet is
-    stable for ``dt sqrt(lambda_max) < 2``, and LAMMPS's fire grows ``dt`` up to ten times
-    (``tmax 10``), hence the factor 0.1 (measured: 0.2 diverges at stiffness contrast 1e6).
+    ``lambda`` is :meth:`~lmpnet.springs.Springs.hessian_bound` at ``positions`` (Gershgorin).
+    Velocity Verlet is stable for ``dt sqrt(lambda_max) < 2``, and LAMMPS's fire grows ``dt`` up
+    to ten times (``tmax 10``), hence the factor 0.1 (measured: 0.2 diverges at stiffness
+    contrast 1e6). ``network`` is kept for the callers; the springs carry its edges.
     """
-    l = np.linalg.norm(springs.bond_vectors(positions), axis=1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t_over_l = np.where(l > 0, springs.bond_tension(l) / np.where(l > 0, l, 1.0), springs.c2)
-    kappa = np.maximum(np.abs(springs.bond_curvature(l)), np.abs(t_over_l))
-    row = np.zeros(network.n_nodes)
-    np.add.at(row, network.edges[:, 0], kappa)
-    np.add.at(row, network.edges[:, 1], kappa)
-    return float(TIMESTEP_FACTOR / np.sqrt(2.0 * row.max()))
+    return float(TIMESTEP_FACTOR / np.sqrt(springs.hessian_bound(positions)))
 
 
 def _attempt(folder: Path, network, springs, start, ftol, opts) -> dict:
