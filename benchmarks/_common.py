@@ -100,6 +100,19 @@ def markdown_table(header: Sequence[str], rows: Iterable[Sequence[str]], align: 
     return "\n".join(lines)
 
 
+def add_output_arguments(parser) -> None:
+    """``--out`` and ``--from-json``, the options every benchmark script shares."""
+    parser.add_argument("--out", type=Path, default=None, help="output folder (default results/)")
+    parser.add_argument("--from-json", type=Path, default=None, help="re-write md/png from a json")
+
+
+def output_folder(args) -> Path:
+    """``--out``, else ``results/`` (``results/quick/`` with ``--quick``); made if missing."""
+    out = args.out or (RESULTS / "quick" if args.quick else RESULTS)
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
 def save_json(path: Path, data) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(data, indent=1, default=_json_default))

@@ -61,7 +61,7 @@ from dataclasses import asdict, dataclass, field
 
 import _common
 import numpy as np
-from _common import RESULTS, fmt, markdown_table, median, pareto, save_json, timed
+from _common import fmt, markdown_table, median, pareto, save_json, timed
 
 import lmpnet
 from lmpnet.analysis import bond_lengths, goodness_of_fit, rank
@@ -840,11 +840,9 @@ def main(argv=None) -> int:
     p.add_argument("--repeats", type=int, default=None, help="repeats per setting (default 3)")
     p.add_argument("--classes", nargs="+", default=list(CLASSES), choices=CLASSES)
     p.add_argument("--laws", nargs="+", default=list(LAWS), choices=LAWS)
-    p.add_argument("--out", type=Path, default=None, help="output folder (default results/)")
-    p.add_argument("--from-json", type=Path, default=None, help="re-write md/png from a json")
+    _common.add_output_arguments(p)
     args = p.parse_args(argv)
-    out = args.out or (RESULTS / "quick" if args.quick else RESULTS)
-    out.mkdir(parents=True, exist_ok=True)
+    out = _common.output_folder(args)
     if args.from_json:
         data = json.loads(args.from_json.read_text())
         cases, meta = data["cases"], data["meta"]

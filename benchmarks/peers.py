@@ -103,7 +103,7 @@ from types import SimpleNamespace
 
 import _common
 import numpy as np
-from _common import RESULTS, fmt, markdown_table, median, save_json, timed
+from _common import fmt, markdown_table, median, save_json, timed
 
 import lmpnet
 from lmpnet.relaxation import force_floor, interior_force
@@ -1033,14 +1033,12 @@ def main(argv=None) -> int:
     )
     p.add_argument("--system-python", default="/usr/bin/python3", help="Python with petsc4py")
     p.add_argument("--petsc-dir", default=os.environ.get("PETSC_DIR"))
-    p.add_argument("--out", type=Path, default=None, help="output folder (default results/)")
-    p.add_argument("--from-json", type=Path, default=None, help="re-write md/png from a json")
+    _common.add_output_arguments(p)
     p.add_argument(
         "--no-pin", action="store_true", help="do not bind the process (and PETSc's) to one CPU"
     )
     args = p.parse_args(argv)
-    out = args.out or (RESULTS / "quick" if args.quick else RESULTS)
-    out.mkdir(parents=True, exist_ok=True)
+    out = _common.output_folder(args)
     if args.from_json:
         data = json.loads(args.from_json.read_text())
         cases, meta = data["cases"], data["meta"]

@@ -59,8 +59,9 @@ import subprocess
 import tempfile
 import time
 
+import _common
 import numpy as np
-from _common import RESULTS, fmt, loop_time, machine, markdown_table, save_json
+from _common import fmt, loop_time, machine, markdown_table, save_json
 
 STAGES = (
     "generate",
@@ -137,8 +138,8 @@ def run_case(kind: str, law: str, n: int, args) -> dict:
     rank(lengths)
     stages["analysis"] = time.perf_counter() - t
     after["analysis"] = _peak_mb()
-    peak = parallel.on_root(_peak_mb)
-    peaks = [peak] if parallel.world() is None else parallel.world().allgather(_peak_mb())
+    comm = parallel.world()
+    peaks = [_peak_mb()] if comm is None else comm.allgather(_peak_mb())
     record = {
         "class": kind,
         "law": law,
@@ -440,8 +441,7 @@ def main(argv=None) -> None:
     parser.add_argument(
         "--append", action="store_true", help="keep scaling.json's cases; re-measured ones replace"
     )
-    parser.add_argument("--out", type=Path, default=None)
-    parser.add_argument("--from-json", type=Path, default=None)
+    _common.add_output_arguments(parser)
     parser.add_argument("--case", nargs=3, metavar=("CLASS", "LAW", "N"), help=argparse.SUPPRESS)
     parser.add_argument("--case-out", type=Path, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
@@ -454,7 +454,7 @@ def main(argv=None) -> None:
         if parallel.rank() == 0:
             args.case_out.write_text(json.dumps(record, default=float))
         return
-    out = args.out or (RESULTS / "quick" if args.quick else RESULTS)
+    out = _common.output_folder(args)
     if args.from_json:
         data = json.loads(args.from_json.read_text())
         report(data["records"], data["meta"], out)

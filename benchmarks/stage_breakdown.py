@@ -47,7 +47,7 @@ import json
 import time
 
 import _common
-from _common import RESULTS, fmt, loop_time, markdown_table, median, read_data_time, save_json
+from _common import fmt, loop_time, markdown_table, median, read_data_time, save_json
 from _common import timed as _timed
 
 import lmpnet
@@ -242,11 +242,9 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--quick", action="store_true", help="small networks, one run (~20 s)")
     p.add_argument("--repeats", type=int, default=None, help="runs per stage (default 3)")
-    p.add_argument("--out", type=Path, default=None, help="output folder (default results/)")
-    p.add_argument("--from-json", type=Path, default=None, help="re-write md/png from a json")
+    _common.add_output_arguments(p)
     args = p.parse_args(argv)
-    out = args.out or (RESULTS / "quick" if args.quick else RESULTS)
-    out.mkdir(parents=True, exist_ok=True)
+    out = _common.output_folder(args)
     if args.from_json:
         data = json.loads(args.from_json.read_text())
         rows, meta = data["rows"], data["meta"]
