@@ -27,6 +27,7 @@ __all__ = [
     "CLASS_COLORS",
     "LAW_COLORS",
     "degree_distribution",
+    "failure",
     "fit_text",
     "histogram",
     "law_panel",
@@ -436,5 +437,48 @@ def degree_distribution(
     ax.set_xlabel("degree")
     ax.set_ylabel("fraction of nodes")
     if any(label for label, _ in pairs):
+        _legend(ax)
+    return ax
+
+
+def failure(ax, runs, labels: Sequence[str] | None = None, *, mode: str = "shear"):
+    """Stress-strain curves of loadings to failure, with the springs broken on a twin axis.
+
+    Args:
+        ax: the axes, or None for a new figure.
+        runs: :class:`~lmpnet.failure.Failure` results, or mappings with their ``strains``,
+            ``curve``, ``broken_strain`` and ``rigidity_lost_at`` (NaN or None: not lost), as
+            a results store keeps them.
+        labels: one legend label per run.
+        mode: ``"shear"`` or ``"stretch"`` (axis labels only).
+
+    Returns:
+        The stress axes (the broken-spring count is on ``ax.twin``, dashed lines): a solid
+        line per run, a dotted vertical line where it lost rigidity.
+    """
+    ax = _axes(ax)
+    runs = [r if isinstance(r, Mapping) else r.record() for r in runs]
+    if not runs:
+        raise ParameterError("runs is empty: nothing to plot")
+    labels = [None] * len(runs) if labels is None else list(labels)
+    if len(labels) != len(runs):
+        raise ParameterError(f"{len(labels)} label(s) for {len(runs)} run(s)")
+    twin = ax.twinx()
+    for i, (run, label) in enumerate(zip(runs, labels, strict=True)):
+        color = f"C{i % 10}"
+        strains = np.asarray(run["strains"])
+        ax.plot(strains, run["curve"], "-", color=color, lw=1.2, label=label)
+        broken = np.searchsorted(np.sort(run["broken_strain"]), strains, side="right")
+        twin.plot(strains, broken, "--", color=color, lw=0.8)
+        lost = run["rigidity_lost_at"]
+        if lost is not None and np.isfinite(lost):
+            ax.axvline(lost, color=color, ls=":", lw=0.8)
+    strain, sigma = ("shear strain gamma", "sigma_xy") if mode == "shear" else (
+        "stretch strain eps", "sigma_yy")  # fmt: skip
+    ax.set_xlabel(strain)
+    ax.set_ylabel(f"stress {sigma} (solid)")
+    twin.set_ylabel("springs broken (dashed)")
+    ax.twin = twin
+    if any(labels):
         _legend(ax)
     return ax

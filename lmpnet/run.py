@@ -77,6 +77,20 @@ def _std(values: np.ndarray) -> float:
     return float(values.std(ddof=1)) if len(values) > 1 else math.nan
 
 
+def _pool_failure(runs: Sequence[Mapping]) -> dict[str, Any]:
+    """Loading-to-failure runs pooled: curves padded with NaN to the longest, per-run scalars."""
+    longest = max(runs, key=lambda r: len(r["strains"]))["strains"]
+    curves = np.full((len(runs), len(longest)), np.nan)
+    for row, r in zip(curves, runs, strict=True):
+        row[: len(r["curve"])] = r["curve"]
+    lost = np.array([r["rigidity_lost_at"] for r in runs], dtype=float)
+    broken = np.array([len(r["broken"]) for r in runs])
+    done = lost[np.isfinite(lost)]
+    return {"strains": np.asarray(longest), "curve": curves, "rigidity_lost_at": lost,
+            "n_broken": broken, "lost_mean": float(done.mean()) if len(done) else math.nan,
+            "lost_std": _std(done)}  # fmt: skip
+
+
 def summarize(scene: Scene, plan: Plan | None, results: Sequence[Mapping]) -> dict[str, Any]:
     """Run the ensemble stages of ``plan`` but ``figures`` on :func:`run_realization` results.
 
@@ -87,7 +101,10 @@ def summarize(scene: Scene, plan: Plan | None, results: Sequence[Mapping]) -> di
         ``pool[measure][sample]`` the concatenated samples (``relaxed``, ``initial``,
         ``degrees``) and ``pool["modulus"]`` (``mu``, ``ratio`` per realization, ``mean``,
         ``std``) and ``pool["stress_strain"]`` (``gammas``, ``shear_stress`` one row per
-        realization); ``rank[measure][sample]`` a :class:`~lmpnet.analysis.Ranking`;
+        realization) and ``pool["failure"]`` (``strains``, ``curve`` one row per realization,
+        NaN past its end, ``rigidity_lost_at`` and ``n_broken`` per realization, ``lost_mean``,
+        ``lost_std`` over those that lost rigidity); ``rank[measure][sample]`` a
+        :class:`~lmpnet.analysis.Ranking`;
         ``statistics_table`` the ensemble ``row`` and its markdown ``table``. Standard
         deviations have ``ddof = 1`` (NaN for one realization), as in
         :func:`lmpnet.statistics.ensemble_statistics`.
@@ -109,6 +126,8 @@ def summarize(scene: Scene, plan: Plan | None, results: Sequence[Mapping]) -> di
         if "stress_strain" in results[0]:
             curves = np.stack([r["stress_strain"]["shear_stress"] for r in results])
             pool["stress_strain"] = {"gammas": scene.shear.gammas, "shear_stress": curves}
+        if "failure" in results[0]:
+            pool["failure"] = _pool_failure([r["failure"] for r in results])
         out["pool"] = pool
     if "rank" in stages:
         out["rank"] = {m: {key: analysis.rank(sample) for key, sample in out["pool"][m].items()}
@@ -205,6 +224,13 @@ def _summary_lines(summary: Mapping[str, Any]) -> list[str]:
     if modulus is not None:
         lines.append(f"  modulus mu = {modulus['mean']:.6g} +- {modulus['std']:.3g} (std), "
                      f"mu/mu0 = {np.mean(modulus['ratio']):.6g}")  # fmt: skip
+    failure = summary.get("pool", {}).get("failure")
+    if failure is not None:
+        lost = failure["rigidity_lost_at"]
+        lines.append(f"  failure: rigidity lost at strain {failure['lost_mean']:.4g} +- "
+                     f"{failure['lost_std']:.2g} (std; {int(np.isfinite(lost).sum())} of "
+                     f"{len(lost)} realizations), {np.mean(failure['n_broken']):.1f} springs "
+                     "broken on average")  # fmt: skip
     for measure, samples in summary.get("rank", {}).items():
         for sample, ranking in samples.items():
             lines.append(f"  {measure} ({sample}): best law {ranking.best} (order "
@@ -565,7 +591,7 @@ def draw_figures(store: Store | str | os.PathLike, folder: str | os.PathLike) ->
     - ``pores.png``, ``qq_pores.png``: pore areas, if measured;
     - ``degrees.png``: node degrees (from the stored networks);
     - ``modulus.png``: ``mu / mu0`` per realization, if measured; ``stress_strain.png``: the
-      curves, if measured.
+      curves, if measured; ``failure.png``: the loadings to failure, if measured.
 
     Args:
         store: a :class:`~lmpnet.store.Store` or its path.
@@ -671,4 +697,9 @@ def draw_figures(store: Store | str | os.PathLike, folder: str | os.PathLike) ->
         ax.set_ylabel("shear stress sigma_xy")
         ax.legend(frameon=False, fontsize="small")
         save(fig, "stress_strain.png")
+    if "failure" in results[0]:
+        fig, ax = axes()
+        plot.failure(ax, [r["failure"] for r in results], [f"seed {r['seed']}" for r in results],
+                     mode=_scene_of(store.scene_text).failure.mode)  # fmt: skip
+        save(fig, "failure.png")
     return written

@@ -30,6 +30,13 @@ are derived from it. An example (every key but ``measure.quantities`` has a defa
     gammas = [0.01, 0.02]     # strains of the stress-strain curve
     average = "virial"        # virial | length_weighted
 
+    [failure]                 # only read when measure.quantities has "failure"
+    threshold = 2.5           # breaking stretch l1 / l0, > 0
+    step = 0.01               # strain increment, > 0
+    max_strain = 1.0          # loaded to at most this strain
+    mode = "shear"            # shear | stretch
+    until = "rigidity"        # rigidity (stop once it no longer spans) | max_strain
+
     [measure]
     quantities = ["lengths", "pores", "modulus", "statistics"]
     rank = true               # rank the pooled distributions against the four laws
@@ -76,6 +83,7 @@ from lmpnet.engines.lammps.datafile import bond_types
 from lmpnet.engines.lammps.engine import LammpsOptions
 from lmpnet.engines.lammps.tables import MAX_TABLE_TYPES
 from lmpnet.errors import ConvergenceError, ParameterError
+from lmpnet.failure import MODES, UNTIL, load_to_failure
 from lmpnet.generate import CLASSES, make_network
 from lmpnet.network import Network
 from lmpnet.relaxation import ENGINES, STARTS, Relaxed, relax
@@ -88,9 +96,9 @@ except ModuleNotFoundError:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
 __all__ = [
-    "MEASURES", "STAGES", "EngineSection", "LawSection", "MeasureSection", "NetworkSection",
-    "Plan", "Scene", "ShearSection", "build_network", "bundled_scenes", "class_parameters",
-    "describe_bundled", "load_scene", "plan", "run_realization", "schema",
+    "MEASURES", "STAGES", "EngineSection", "FailureSection", "LawSection", "MeasureSection",
+    "NetworkSection", "Plan", "Scene", "ShearSection", "build_network", "bundled_scenes",
+    "class_parameters", "describe_bundled", "load_scene", "plan", "run_realization", "schema",
 ]  # fmt: skip
 
 # -- what a declared field accepts ---------------------------------------------------------------
@@ -309,6 +317,18 @@ class ShearSection:
 
 
 @dataclass(frozen=True)
+class FailureSection:
+    """``[failure]``: the loading to failure (:func:`lmpnet.failure.load_to_failure`; unused
+    unless ``failure`` is measured)."""
+
+    threshold: float = _field(2.5, Check("number", lo=0.0, lo_open=True), "breaking stretch l1/l0")
+    step: float = _field(0.01, Check("number", lo=0.0, lo_open=True), "strain increment")
+    max_strain: float = _field(1.0, Check("number", lo=0.0, lo_open=True), "largest strain")
+    mode: str = _field("shear", Check("choice", MODES), "loading mode")
+    until: str = _field("rigidity", Check("choice", UNTIL), "when the loading stops")
+
+
+@dataclass(frozen=True)
 class Measure:
     """What one measurement needs: its stages, and whether it reads per-bond engine output."""
 
@@ -333,6 +353,8 @@ MEASURES: Mapping[str, Measure] = MappingProxyType({
                              "stress-strain curve: stresses from the per-bond forces"),
     "statistics": Measure(("relax", "statistics"), ("statistics_table",), False,
                           "the appendix statistics (one column is relaxed / initial length)"),
+    "failure": Measure(("relax", "failure"), ("pool",), False,
+                       "loading to failure: stress-strain, broken springs, rigidity loss"),
     "figures": Measure((), ("figures",), False, "figures of the other measurements"),
 })
 # fmt: on
@@ -349,7 +371,8 @@ class MeasureSection:
 
 
 SECTIONS = {"network": NetworkSection, "law": LawSection, "engine": EngineSection,
-            "shear": ShearSection, "measure": MeasureSection}  # fmt: skip
+            "shear": ShearSection, "failure": FailureSection,
+            "measure": MeasureSection}  # fmt: skip
 
 
 # -- the scene ----------------------------------------------------------------------------------
@@ -360,7 +383,7 @@ class Scene:
     """A validated scene; build it with :func:`load_scene` or :meth:`Scene.from_dict`.
 
     Attributes:
-        network, law, engine, shear, measure: the sections.
+        network, law, engine, shear, failure, measure: the sections.
         name: the bundled name or the file's stem (None for text); not compared.
         source: the TOML text it was read from, verbatim (provenance); not compared.
     """
@@ -369,6 +392,7 @@ class Scene:
     law: LawSection
     engine: EngineSection
     shear: ShearSection
+    failure: FailureSection
     measure: MeasureSection
     name: str | None = field(default=None, compare=False)
     source: str = field(default="", compare=False, repr=False)
@@ -384,6 +408,7 @@ class Scene:
             law=law,
             engine=EngineSection.parse(tables["engine"], law.name),
             shear=ShearSection(**_checked(ShearSection, tables["shear"], "shear")),
+            failure=FailureSection(**_checked(FailureSection, tables["failure"], "failure")),
             measure=MeasureSection(**_checked(MeasureSection, tables["measure"], "measure")),
             name=name,
             source=source,
@@ -411,6 +436,7 @@ class Scene:
             "quartic": self.law.name == "quartic",
             "rest_length": self.law.rest_length > 0,
             "shear": "modulus" in q or "stress_strain" in q,
+            "failure": "failure" in q,
         }
         return tuple(name for name, active in on.items() if active)
 
@@ -419,13 +445,15 @@ class Scene:
         net = self.network
         out = {"network": {"kind": net.kind, "seed": net.seed,
                            "realizations": net.realizations, **net.params}}  # fmt: skip
-        for section in ("law", "engine", "shear", "measure"):
+        for section in ("law", "engine", "shear", "failure", "measure"):
             values = getattr(self, section)
             out[section] = {name: getattr(values, name) for name in _declared(type(values))}
         del out["engine"]["max_iterations"]
         out["engine"].update(self.engine.options)
         if not self.shear.gammas:
             del out["shear"]["gammas"]
+        if "failure" not in self.measure.quantities:
+            del out["failure"]  # a scene that does not load to failure does not say how
         return out
 
     def to_toml(self) -> str:
@@ -594,6 +622,8 @@ STAGES: Mapping[str, tuple[str, str]] = MappingProxyType({
     "stretches": ("realization", "analysis.stretches, relaxed"),
     "pores": ("realization", "analysis.pore_areas, relaxed (and initial)"),
     "degrees": ("realization", "analysis.degrees of the network (topology only)"),
+    "failure": ("realization", "from the relaxed state load in [failure] steps, breaking springs "
+                               "past the threshold (lmpnet.failure.load_to_failure)"),
     "statistics": ("realization", "statistics.network_statistics(network, relaxed)"),
     "pool": ("ensemble", "each sample concatenated over the realizations; modulus mean, std"),
     "rank": ("ensemble", "analysis.rank of each pooled length, stretch and pore sample"),
@@ -725,6 +755,13 @@ def _stress_strain(scene, plan_, seed, state):
             "converged": np.array([s.converged for s in c.states])}  # fmt: skip
 
 
+def _failure(scene, plan_, seed, state):
+    f = scene.failure
+    return load_to_failure(_relaxed(state, "failure"), f.threshold, step=f.step,
+                          max_strain=f.max_strain, mode=f.mode, until=f.until,
+                           **plan_.relax_options).record()  # fmt: skip
+
+
 def _sample(stage: str, measure, initial: bool):
     def run(scene, plan_, seed, state):
         out = {"relaxed": measure(_relaxed(state, stage))}
@@ -753,6 +790,7 @@ _RUN = {
     "stretches": _sample("stretches", analysis.stretches, initial=False),  # initially all 1
     "pores": _sample("pores", analysis.pore_areas, initial=True),
     "degrees": _degrees,
+    "failure": _failure,
     "statistics": _statistics,
 }
 

@@ -114,33 +114,38 @@ def lammps_stress(state: Relaxed) -> np.ndarray:
     return -state.extras["lammps"]["pressure"] * lx * ly / state.network.area
 
 
-def _stress_error(state: Relaxed) -> float:
-    r"""Bound on ``|sigma_xy(state) - sigma_xy(exact equilibrium)|`` for zero rest lengths.
+def _stress_error(state: Relaxed, component: tuple[int, int] = (0, 1)) -> float:
+    r"""Bound on ``|sigma_ab(state) - sigma_ab(exact equilibrium)|`` for zero rest lengths.
 
-    With ``delta = state.error_bound`` (the positions' rigorous bound) the sum of
+    ``component`` is ``(a, b)``, by default ``xy``. With ``delta = state.error_bound`` (the
+    positions' rigorous bound) the sum of
 
-    - first order, ``|d sigma_xy / d x_interior|_2 delta``: with ``t/l = c2 + c4 l^2``,
-      ``d(t/l r_x r_y)/dr = (t/l) (r_y, r_x) + 2 c4 r_x r_y r``;
+    - first order, ``|d sigma_ab / d x_interior|_2 delta``: with ``t/l = c2 + c4 l^2``,
+      ``d(t/l r_a r_b)/dr = (t/l) (r_b e_a + r_a e_b) + 2 c4 r_a r_b r``;
     - second order of the ``c2`` part, exact for the harmonic law:
-      ``|sum_b c2 dr_x dr_y| / A <= max(c2) d_max delta^2 / A`` (``d_max`` the largest degree;
-      it matters where the first order vanishes, as in an affinely sheared harmonic network);
-    - the round-off of the stress sum, ``E eps sum_b |t_b r_x r_y / l_b| / A``.
+      ``|sum_b c2 dr_x dr_y| / A <= max(c2) d_max delta^2 / A`` (``d_max`` the largest degree,
+      from ``sum_b |dr_b|^2 <= 2 d_max delta^2``; twice that for ``a = b``; it matters where
+      the first order vanishes, as in an affinely sheared harmonic network);
+    - the round-off of the stress sum, ``E eps sum_b |t_b r_a r_b / l_b| / A``.
 
     NaN if any rest length is non-zero (the relaxed energy is then not strongly convex).
     """
     springs, network = state.springs, state.network
     if np.any(springs.lt != 0):
         return float("nan")
+    a, b = component
     r = state.bond_vectors
     g = springs.c2 + springs.c4 * state.bond_lengths**2
-    v = g[:, None] * r[:, ::-1] + (2.0 * springs.c4 * r[:, 0] * r[:, 1])[:, None] * r
+    v = (2.0 * springs.c4 * r[:, a] * r[:, b])[:, None] * r
+    v[:, a] += g * r[:, b]
+    v[:, b] += g * r[:, a]
     grad = np.zeros((network.n_nodes, 2))
     np.add.at(grad, network.edges[:, 1], v)
     np.add.at(grad, network.edges[:, 0], -v)
     delta = state.error_bound
     first = np.linalg.norm(grad[network.interior]) * delta
-    second = springs.c2.max() * network.degree.max() * delta**2
-    roundoff = network.n_edges * np.finfo(float).eps * np.abs(g * r[:, 0] * r[:, 1]).sum()
+    second = (1 + (a == b)) * springs.c2.max() * network.degree.max() * delta**2
+    roundoff = network.n_edges * np.finfo(float).eps * np.abs(g * r[:, a] * r[:, b]).sum()
     return float((first + second + roundoff) / network.area)
 
 

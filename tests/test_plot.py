@@ -163,3 +163,19 @@ def test_degree_distribution_grouped_bars(ax):
 def test_degree_distribution_rejects_non_integers(ax):
     with pytest.raises(ParameterError, match="non-negative integers"):
         plot.degree_distribution(ax, np.array([1.5, 2.0]))
+
+
+def test_failure_one_curve_and_one_broken_count_per_run(ax):
+    from lmpnet.failure import load_to_failure
+
+    net = make_network("I", seed=3, nx=10, ny=10)
+    runs = [load_to_failure(relax(net, engine="reference"), t, step=0.1, max_strain=3.0)
+            for t in (2.0, 2.4)]  # fmt: skip
+    out = plot.failure(ax, runs, ["2.0", "2.4"])
+    assert out is ax and len(ax.get_lines()) == 2 + sum(r.rigidity_lost_at is not None
+                                                        for r in runs)  # fmt: skip
+    broken = ax.twin.get_lines()
+    assert len(broken) == 2 and broken[0].get_ydata()[-1] == len(runs[0].broken)
+    np.testing.assert_array_equal(ax.get_lines()[0].get_ydata(), runs[0].curve)
+    with pytest.raises(ParameterError, match="label"):
+        plot.failure(ax, runs, ["one"])

@@ -75,6 +75,9 @@ ERRORS = [
     (scene_text(law="nmae = 'harmonic'"), ["unknown key 'law.nmae'", "allowed: name, k"]),
     (scene_text(engine="min_styl = 'cg'"), ["unknown key 'engine.min_styl'", "min_style"]),
     (scene_text(shear="gama = 0.1"), ["unknown key 'shear.gama'", "allowed: gamma, gammas"]),
+    (scene_text(["failure"], failure="threshold = -1"), ["failure.threshold = -1", "> 0"]),
+    (scene_text(["failure"], failure="mode = 'twist'"), ["failure.mode = 'twist'", "'stretch'"]),
+    (scene_text(["failure"], failure="tresh = 2"), ["unknown key 'failure.tresh'"]),
     (SMALL + "[measure]\nquantities = ['lengths']\nranks = true",
      ["unknown key 'measure.ranks'", "allowed: quantities, rank, initial"]),
     (scene_text(network="[network]\nnxx = 8"),
@@ -197,6 +200,7 @@ STRING_KEYS = _string_keys()
 def test_the_string_keys_are_those_expected():
     expected = {"network.kind", "law.name", "law.D", "engine.name", "engine.min_style",
                 "engine.line", "engine.bond_style", "engine.start", "shear.average",
+                "failure.mode", "failure.until",
                 "measure.quantities"}  # fmt: skip
     assert set(STRING_KEYS) == expected
 
@@ -315,6 +319,7 @@ PLANS = [
      (True, False, False, False)),
     (["modulus"], {"engine": "name = 'reference'"}, ("generate", "relax", "shear_modulus", "pool"),
      (True, True, False, True)),
+    (["failure"], {}, ("generate", "relax", "failure", "pool"), (True, False, False, False)),
 ]  # fmt: skip
 
 
@@ -489,3 +494,31 @@ def test_relax_deck_has_no_per_bond_output_unless_a_measure_needs_it(tmp_path):
     assert not any("bond/local" in c or "property/local" in c for c in commands)
     assert not any(c.startswith("write_dump") and " local " in c for c in commands)
     assert not (tmp_path / "relax.bonds").exists()
+
+
+def test_failure_is_an_effect_only_when_measured_and_matches_the_library():
+    """Off: no [failure] in the scene's TOML, no effect, no stage. On: the stage's arrays are
+    load_to_failure's, and the pool pads the curves to the longest."""
+    off = load_scene(scene_text(["lengths"], failure="threshold = 2.0"))
+    assert "failure" not in off.effects and "failure" not in off.to_dict()
+    assert "failure" not in plan(off).stages
+    text = scene_text(["failure"], engine="name = 'reference'",
+                      failure="threshold = 2.2\nstep = 0.05\nmax_strain = 3.0",
+                      more="")  # fmt: skip
+    scene = load_scene(text)
+    assert "failure" in scene.effects and load_scene(scene.to_toml()) == scene
+    results = [run_realization(scene, None, seed) for seed in (0, 1)]
+    from lmpnet.failure import load_to_failure
+
+    direct = load_to_failure(lmpnet.relax(build_network(scene, 1), engine="reference"), 2.2,
+                             step=0.05, max_strain=3.0)  # fmt: skip
+    np.testing.assert_array_equal(results[1]["failure"]["broken"], direct.broken)
+    np.testing.assert_array_equal(results[1]["failure"]["curve"], direct.curve)
+    assert results[1]["failure"]["rigidity_lost_at"] == direct.rigidity_lost_at
+    pooled = summarize(scene, None, results)["pool"]["failure"]
+    longest = max(len(r["failure"]["strains"]) for r in results)
+    assert pooled["curve"].shape == (2, longest)
+    assert np.isnan(pooled["curve"]).sum() == 2 * longest - sum(
+        len(r["failure"]["curve"]) for r in results
+    )
+    assert pooled["n_broken"].tolist() == [len(r["failure"]["broken"]) for r in results]

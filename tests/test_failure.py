@@ -1,0 +1,135 @@
+"""Loading to failure: the protocol, its bookkeeping, and LAMMPS against the reference."""
+
+import numpy as np
+import pytest
+
+from lmpnet import relax
+from lmpnet.errors import ParameterError
+from lmpnet.failure import affine_positions, held_faces, load_to_failure, spans
+from lmpnet.generate import make_network
+from lmpnet.network import Network
+from lmpnet.shear import shear, stress
+
+
+@pytest.fixture(scope="module")
+def lattice():
+    return make_network("I", seed=3, nx=14, ny=14)
+
+
+@pytest.fixture(scope="module")
+def reference_run(lattice):
+    relaxed = relax(lattice, "harmonic", "reference")
+    return load_to_failure(relaxed, 2.2, step=0.05, max_strain=3.0)
+
+
+def test_lammps_breaks_the_same_springs_as_the_reference(lattice, reference_run):
+    """The cross-check: the same springs in the same order at the same strains and rounds, and
+    stresses within the two solvers' error bounds; both runs certified (every decision farther
+    from the threshold than the positions' error bound)."""
+    ref = reference_run
+    lmp = load_to_failure(relax(lattice, "harmonic", "lammps"), 2.2, step=0.05, max_strain=3.0)
+    assert ref.certified and lmp.certified
+    assert len(ref.broken) > 20 and ref.rigidity_lost_at is not None
+    for name in ("broken", "broken_round", "broken_strain", "strains", "n_springs", "spanning"):
+        np.testing.assert_array_equal(getattr(lmp, name), getattr(ref, name), err_msg=name)
+    assert lmp.rigidity_lost_at == ref.rigidity_lost_at
+    bound = lmp.stress_error + ref.stress_error
+    assert np.all(np.abs(lmp.curve - ref.curve) <= bound)
+
+
+def test_deterministic(lattice, reference_run):
+    again = load_to_failure(relax(lattice, "harmonic", "reference"), 2.2, step=0.05, max_strain=3.0)
+    for name in ("broken", "broken_stretch", "stresses", "peak_stresses", "energies"):
+        np.testing.assert_array_equal(getattr(again, name), getattr(reference_run, name))
+
+
+def test_bookkeeping(lattice, reference_run):
+    run = reference_run
+    # Broken in order of strain, then round; within a round by stretch, largest first.
+    key = np.lexsort((-run.broken_stretch, run.broken_round, run.broken_strain))
+    np.testing.assert_array_equal(key, np.arange(len(run.broken)))
+    assert np.all(run.broken_stretch > run.threshold)
+    assert len(set(run.broken.tolist())) == len(run.broken)
+    removed = len(run.broken) + len(run.detached)
+    assert run.n_springs[-1] == lattice.n_edges - removed == run.final.network.n_edges
+    assert np.all(run.final.stretches <= run.threshold)  # nothing left over the threshold
+    assert run.spanning[:-1].all() and not run.spanning[-1]
+    assert run.rigidity_lost_at == run.strains[-1]
+    assert np.all(np.diff(run.n_springs) <= 0)
+
+
+def test_first_increment_is_lmpnets_simple_shear(lattice):
+    """Before anything breaks, a loaded state is lmpnet.shear's sheared state."""
+    relaxed = relax(lattice, "harmonic", "reference")
+    run = load_to_failure(relaxed, 10.0, step=0.02, max_strain=0.04, until="max_strain")
+    assert len(run.broken) == 0 and len(run.strains) == 3
+    sheared = shear(shear(relaxed, 0.02, ftol=1e-10), 0.02)
+    bound = run.stress_error[-1] * 2
+    assert abs(run.curve[-1] - stress(sheared)[0, 1]) <= bound
+    assert run.curve[0] == stress(relaxed)[0, 1]
+
+
+def test_stretch_is_cauchy_stress_of_the_stretched_cell(lattice):
+    relaxed = relax(lattice, "harmonic", "reference")
+    run = load_to_failure(relaxed, 10.0, step=0.05, max_strain=0.05, mode="stretch")
+    x = affine_positions(lattice, relaxed.positions, "stretch", 0.05)
+    direct = relax(lattice, "harmonic", "reference", positions=x)
+    assert run.component == (1, 1)
+    assert abs(run.curve[-1] - stress(direct)[1, 1] / 1.05) <= 2 * run.stress_error[-1]
+    assert run.curve[-1] > run.curve[0] > 0  # stretching along y pulls harder along y
+
+
+def _frame_with_pendant():
+    """A held square frame, a free node a tied to two opposite corners by springs of short l0
+    (stretch 2 when relaxed), and a free node b hanging from a only."""
+    x = [[0, 0], [4, 0], [4, 4], [0, 4], [2, 2], [2.5, 2]]
+    edges = [[0, 1], [1, 2], [2, 3], [3, 0], [0, 4], [2, 4], [4, 5]]
+    half_diagonal = np.sqrt(8.0)
+    l0 = [4, 4, 4, 4, half_diagonal / 2, half_diagonal / 1.9, 0.5]
+    boundary = np.array([True] * 4 + [False] * 2)
+    return Network(x, edges, boundary, l0=l0)
+
+
+def test_pieces_cut_off_from_the_boundary_are_detached():
+    net = _frame_with_pendant()
+    run = load_to_failure(relax(net, "harmonic", "reference"), 1.5, step=0.1, max_strain=0.2,
+                          until="max_strain")  # fmt: skip
+    # Edge 4 (stretch 2.0) before edge 5 (1.9): one round, largest first.
+    np.testing.assert_array_equal(run.broken, [4, 5])
+    np.testing.assert_allclose(run.broken_stretch, [2.0, 1.9], rtol=1e-12)
+    np.testing.assert_array_equal(run.broken_round, [1, 1])
+    np.testing.assert_array_equal(run.detached, [6])
+    np.testing.assert_array_equal(run.detached_nodes, [4, 5])
+    assert run.final.network.n_nodes == 4 and run.final.network.n_edges == 4
+    assert run.strains.tolist() == [0.0, 0.1, 0.2]  # the frame is loaded on
+
+
+def test_spans():
+    x = [[0, 0], [2, 0], [1, 1], [1, 2], [0, 3], [2, 3]]
+    boundary = np.array([True, True, False, False, True, True])
+    chain = Network(x, [[0, 2], [1, 2], [2, 3], [3, 4], [3, 5]], boundary)
+    bottom, top = held_faces(chain)
+    np.testing.assert_array_equal(np.flatnonzero(bottom), [0, 1])
+    np.testing.assert_array_equal(np.flatnonzero(top), [4, 5])
+    assert spans(chain)
+    cut = Network(x, [[0, 2], [1, 2], [3, 4], [3, 5], [0, 1], [4, 5]], boundary)
+    assert not spans(cut)  # the held frame's own springs do not count
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [({"threshold": 0.0}, "threshold"), ({"threshold": np.nan}, "threshold"),
+     ({"step": -0.1}, "step"), ({"max_strain": 0.001}, "max_strain"),
+     ({"mode": "twist"}, "mode"), ({"until": "never"}, "until")],
+)  # fmt: skip
+def test_bad_arguments_are_named(lattice, kwargs, name):
+    relaxed = relax(lattice, "harmonic", "reference")
+    args = {"threshold": 2.0, **kwargs}
+    with pytest.raises(ParameterError, match=name):
+        load_to_failure(relaxed, **args)
+
+
+def test_refuses_a_sheared_state(lattice):
+    sheared = relax(lattice, "harmonic", "reference", gamma=0.1)
+    with pytest.raises(ParameterError, match="gamma"):
+        load_to_failure(sheared, 2.0)
