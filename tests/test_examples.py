@@ -20,6 +20,7 @@ SCRIPTS = {
     "fig4_qq_lengths": (".png", ".md", ".json"),
     "fig5_laws_per_class": (".png", ".md", ".json"),
     "fig6_shear_modulus": (".png", ".md"),
+    "failure_shear": (".png", ".md"),
     "fig7_pore_sizes": (".png",),
     "fig8_pore_qq": (".png", ".md", ".json"),
     "appendix_stretch_qq": (".png", ".md", ".json"),
