@@ -95,7 +95,9 @@ def main(argv=None) -> None:
         "step; stopped once the interior no longer spans bottom to top. The margin is the "
         "smallest distance of any spring's stretch to the threshold over its error bound, over "
         "every relaxation: > 1 means every decision is certified (an exact solver breaks the "
-        "same springs).",
+        "same springs). Strain 0 is the relaxed state: zero-rest-length networks are "
+        "prestressed, and the springs already past the threshold there break first (a rigidity "
+        "lost at gamma = 0 is such an avalanche cutting the network through).",
         "",
         *table,
         "",
