@@ -9,8 +9,10 @@ for bit; classes II and III with seed ``s`` start from the very class I network 
   offset by half a spacing, each node moved by ``(dx, dy)`` uniform in ``[-dl, dl]^2``.
 - **II** (:func:`stiffness_disorder`): class I with a fraction of the edges set to ``D = 1``.
 - **III** (:func:`topological_disorder`): class I with a fraction of the edges deleted, each
-  only while both its nodes keep degree >= 3 (no deletion pushes a degree below 3; the lattice's
-  corners, of degree 2 and 3, keep all their edges).
+  only while both its nodes keep degree >= ``min_degree`` (default 3: no deletion pushes a degree
+  below 3; the lattice's corners, of degree 2 and 3, keep all their edges). ``min_degree`` 1 or 2
+  lets the mean degree fall below 4, the rigidity threshold (:mod:`lmpnet.rigidity`); an edge
+  whose deletion would cut an interior piece off the boundary is then skipped.
 - **IV** (:func:`nearest_neighbour`): uniform random nodes joined to their nearest neighbours.
 """
 
@@ -129,23 +131,64 @@ def stiffness_disorder(
 
 
 def topological_disorder(
-    seed: int, nx: int = 50, ny: int = 58, dl: float = 0.35, delete_fraction: float = 0.25
+    seed: int,
+    nx: int = 50,
+    ny: int = 58,
+    dl: float = 0.35,
+    delete_fraction: float = 0.25,
+    min_degree: int = 3,
 ) -> Network:
-    """Class III: class I with ``round(f E)`` edges deleted, none pushing a degree below 3.
+    """Class III: class I with ``round(f E)`` edges deleted, none pushing a degree below
+    ``min_degree``.
 
-    Edges are visited in a random order; one is deleted when both its nodes have degree > 3.
-    Raises :class:`~lmpnet.errors.ParameterError` when the fraction cannot be reached.
+    Edges are visited in a random order; one is deleted when both its nodes have degree
+    ``> min_degree`` and its deletion leaves every node connected to the boundary (the held nodes
+    together count as one: a deletion may split the network into pieces so long as each piece
+    touches the boundary, as :class:`~lmpnet.network.Network` requires). At the default
+    ``min_degree = 3`` the connectivity rule never binds on the lattices (bit for bit the
+    networks of the degree rule alone); at ``min_degree`` 1 or 2 it does, and the edges it skips
+    stay in the network.
+
+    Mean degree ``z = 2 E / N``: 5.85 for the intact 50 x 58 lattice, 4.39 at ``f = 0.25``
+    (the paper's setting), 4 (Maxwell's threshold in 2D) at ``f = 0.316``. At ``min_degree = 3``
+    deletion runs out near ``f = 0.46`` (``z = 3.16``, seed 0); ``min_degree`` 1 or 2 goes
+    further and lets dangling ends and chains appear (degree 1 or 2 nodes are floppy).
+
+    Args:
+        seed, nx, ny, dl: as :func:`length_disorder` (the class I network the deletion starts
+            from).
+        delete_fraction: fraction ``f`` of the class I edges to delete, in ``[0, 1]``.
+        min_degree: smallest degree a deletion may leave at either node, 1, 2 or 3 (default 3).
+            ``params`` records it only when it is not the default, so the paper's networks
+            keep their ``params``.
+
+    Raises:
+        ParameterError: a parameter out of range, or a fraction that cannot be reached (the
+            message names ``min_degree`` and how many deletions the connectivity rule refused).
     """
     _check("delete_fraction", delete_fraction, lo=0.0, hi=1.0)
+    _check("min_degree", min_degree, lo=1, hi=3, integer=True)
     base, rng = _with_rng(_check_seed(seed), nx, ny, dl)
     target = round(delete_fraction * base.n_edges)
     degree = base.degree.copy()
     keep = np.ones(base.n_edges, dtype=bool)
-    deleted = 0
+    held = base.boundary
+    neighbours = [set() for _ in range(base.n_nodes)]
+    for i, j in base.edges.tolist():
+        neighbours[i].add(j)
+        neighbours[j].add(i)
+    deleted = refused = 0
     if target:
-        for b in rng.permutation(base.n_edges):
-            i, j = base.edges[b]
-            if degree[i] > 3 and degree[j] > 3:
+        for b in rng.permutation(base.n_edges).tolist():
+            i, j = base.edges[b].tolist()
+            if degree[i] > min_degree and degree[j] > min_degree:
+                neighbours[i].discard(j)
+                neighbours[j].discard(i)
+                if not _still_held(neighbours, held, i, j):
+                    neighbours[i].add(j)
+                    neighbours[j].add(i)
+                    refused += 1
+                    continue
                 keep[b] = False
                 degree[i] -= 1
                 degree[j] -= 1
@@ -153,15 +196,53 @@ def topological_disorder(
                 if deleted == target:
                     break
     if deleted < target:
+        why = f" and {refused} deletion(s) refused as they would cut a piece off the boundary"
         raise ParameterError(
             f"delete_fraction = {delete_fraction!r} asks for {target} deleted edges, but only "
             f"{deleted} ({deleted / base.n_edges:.4f} of {base.n_edges}) could be deleted while "
-            f"every node keeps degree >= 3 (seed {seed})"
+            f"every node keeps degree >= {min_degree} (min_degree = {min_degree}"
+            f"{why if refused else ''}; seed {seed})"
         )
-    return base.keep_edges(
-        keep, kind="III",
-        params={**base.params, "delete_fraction": float(delete_fraction)},
-    )  # fmt: skip
+    params = {**base.params, "delete_fraction": float(delete_fraction)}
+    if min_degree != 3:
+        params["min_degree"] = int(min_degree)
+    return base.keep_edges(keep, kind="III", params=params)
+
+
+def _still_held(neighbours: list[set], held: np.ndarray, i: int, j: int) -> bool:
+    """True if, without the edge ``(i, j)``, both ``i`` and ``j`` still reach the boundary.
+
+    ``neighbours`` must already lack the edge. The held nodes count as one node (the ground):
+    the deletion is safe iff ``i`` still reaches ``j`` or both reach the ground. Two
+    breadth-first searches, from ``i`` and from ``j``, grow a layer in turn and stop as soon as
+    one meets the other side, or both have met the ground, or one runs out (then that side is a
+    piece cut off the boundary): the cost is bounded by the smaller side, and a shared neighbour
+    (a triangle, the common case) answers at once.
+    """
+    if (held[i] and held[j]) or neighbours[i] & neighbours[j]:
+        return True
+    seen = [{i}, {j}]
+    fronts = [[i], [j]]
+    grounded = [bool(held[i]), bool(held[j])]
+    while True:
+        for s in (0, 1):
+            if grounded[s]:
+                continue
+            if not fronts[s]:
+                return False  # this side ran out without meeting a held node: cut off
+            layer = []
+            for node in fronts[s]:
+                for m in neighbours[node]:
+                    if m in seen[1 - s]:
+                        return True
+                    if held[m]:
+                        grounded[s] = True
+                    elif m not in seen[s]:
+                        seen[s].add(m)
+                        layer.append(m)
+            fronts[s] = layer
+        if grounded[0] and grounded[1]:
+            return True
 
 
 def nearest_neighbour(
