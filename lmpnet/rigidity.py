@@ -1,0 +1,897 @@
+r"""Rigidity of a held network: Maxwell count, floppy modes, rigid clusters, the linear modulus.
+
+**Which networks can be floppy.** With zero rest length (lmpnet's default) every spring is under
+tension and the Hessian of the held network is the ``c2`` graph Laplacian ``L (x) I_2`` plus
+positive semi-definite terms (:meth:`lmpnet.springs.Springs.convexity`): positive definite
+whenever every piece touches the boundary, which :class:`~lmpnet.network.Network` guarantees.
+Such networks are never floppy: no zero modes, and their shear modulus is always positive
+(the tension alone gives ``mu = (1/A) sum_b c2 r_{y,b}^2`` for the harmonic law).
+
+Floppy modes and the central-force rigidity transition at mean degree ``z = 2d = 4``
+(Maxwell) concern networks whose springs are at rest in the initial state, ``rest_length = l0``
+(``network.replace(rest_length=network.l0)``, the *unstressed* networks). At that state the
+Hessian of either law is
+
+.. math:: H = R^T C R, \qquad C = \mathrm{diag}(c_2)
+
+(the quartic term and the tension term vanish at ``r = 0``), with ``R`` the ``(E, 2N)``
+rigidity (compatibility) matrix: row ``b`` of edge ``(i, j)`` holds the unit vector
+``n_b = (x_j - x_i) / l_b`` at node ``j``'s dofs and ``-n_b`` at node ``i``'s, so that
+``(R u)_b`` is the first-order stretch of edge ``b`` under displacements ``u``. The held
+boundary removes its nodes' dofs: the interior block ``R_I`` (columns of the ``M`` interior
+nodes) decides everything. A floppy mode is ``u_I != 0`` with ``R_I u_I = 0``; a state of
+self-stress is ``s != 0`` with ``R_I^T s = 0``.
+
+What this module offers:
+
+- :func:`maxwell_count`: dofs ``2 M`` against constraints (edges with at least one free node);
+  ``max(0, dofs - constraints)`` is a lower bound on the floppy modes.
+- :func:`floppy_modes`: ``dim null(R_I)`` from a dense SVD (exact up to a stated rank tolerance;
+  up to a few thousand dofs).
+- :func:`pebble_game`: the 2D pebble game (Jacobs & Thorpe 1995, Jacobs & Hendrickson 1997),
+  combinatorial, exact for generic positions, any size: floppy modes, states of self-stress and
+  the rigid-cluster decomposition (a label per edge), with the held boundary as one rigid
+  ground.
+- :func:`linear_modulus`: the linear shear modulus of the unstressed network, a sparse least
+  squares problem, with its floppy / rigid verdict (:func:`classify_modulus`).
+- :func:`rigidity`: all of the above as one :class:`Rigidity` report.
+
+No maintained Python package implements the pebble game (none on PyPI in this environment's
+package lists), so it is written here, in pure Python: ~1-3 s on the paper's networks.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
+
+from lmpnet.errors import ConvergenceError, ParameterError
+from lmpnet.network import Network
+from lmpnet.springs import Springs
+
+__all__ = [
+    "DENSE_MAX_DOFS",
+    "LinearModulus",
+    "MaxwellCount",
+    "ModulusVerdict",
+    "NullSpace",
+    "PebbleGame",
+    "Rigidity",
+    "classify_modulus",
+    "floppy_modes",
+    "linear_modulus",
+    "maxwell_count",
+    "pebble_game",
+    "rigidity",
+    "rigidity_matrix",
+]
+
+DENSE_MAX_DOFS = 6000
+"""Largest ``2 M`` for which :func:`floppy_modes` runs a dense SVD (~1 min, 0.3 GB at 6000)."""
+
+UNSTRESSED_RTOL = 1e-8
+"""A state is unstressed when every ``|l - lt| <= UNSTRESSED_RTOL * max(l, lt)``."""
+
+
+def _positions(network: Network, positions) -> np.ndarray:
+    return network.positions if positions is None else network.check_positions(positions)
+
+
+def rigidity_matrix(network: Network, positions: np.ndarray | None = None) -> sp.csr_matrix:
+    r"""``(E, 2N)`` rigidity (compatibility) matrix ``R`` at ``positions`` (initial by default).
+
+    Row ``b`` of edge ``(i, j)``: ``n_b`` at columns ``2j, 2j+1`` and ``-n_b`` at ``2i, 2i+1``,
+    ``n_b = (x_j - x_i) / |x_j - x_i|``; dofs ordered ``x0, y0, x1, ...`` as in
+    :meth:`~lmpnet.springs.Springs.hessian`. ``(R u)_b = n_b . (u_j - u_i)`` is the stretch of
+    edge ``b`` to first order in the displacements ``u``.
+
+    Raises:
+        ParameterError: an edge of zero length (its direction is undefined).
+    """
+    x = _positions(network, positions)
+    d = network.bond_vectors(x)
+    l = np.linalg.norm(d, axis=1)
+    if np.any(l == 0):
+        b = int(np.flatnonzero(l == 0)[0])
+        raise ParameterError(f"edge {b} {network.edges[b].tolist()} has length 0 at positions")
+    n = d / l[:, None]
+    i, j = network.edges[:, 0], network.edges[:, 1]
+    rows = np.repeat(np.arange(network.n_edges), 4)
+    cols = np.column_stack([2 * j, 2 * j + 1, 2 * i, 2 * i + 1]).ravel()
+    vals = np.column_stack([n, -n]).ravel()
+    return sp.csr_matrix((vals, (rows, cols)), shape=(network.n_edges, 2 * network.n_nodes))
+
+
+def _free_dofs(network: Network) -> np.ndarray:
+    return np.repeat(network.interior, 2)
+
+
+def _active(network: Network) -> np.ndarray:
+    """``(E,)`` bool, the edges with at least one free node (the others join two held nodes)."""
+    return network.interior[network.edges].any(axis=1)
+
+
+# -- Maxwell ------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class MaxwellCount:
+    """Maxwell's count for the held network.
+
+    Attributes:
+        n_nodes: ``N``.
+        n_free: ``M``, the interior (free) nodes.
+        dofs: ``2 M``.
+        constraints: edges with at least one free node (edges joining two held nodes constrain
+            nothing).
+        floppy_bound: ``max(0, dofs - constraints)``, a lower bound on the floppy modes
+            (``dim null(R_I) = dofs - rank(R_I) >= dofs - constraints``).
+        self_stress_bound: ``max(0, constraints - dofs)``, a lower bound on the states of
+            self-stress.
+        mean_degree: ``z = 2 E / N`` over all nodes and edges (the paper's mean degree).
+        interior_mean_degree: mean degree of the interior nodes.
+    """
+
+    n_nodes: int
+    n_free: int
+    dofs: int
+    constraints: int
+    floppy_bound: int
+    self_stress_bound: int
+    mean_degree: float
+    interior_mean_degree: float
+
+
+def maxwell_count(network: Network) -> MaxwellCount:
+    """Maxwell's count of ``network`` with its boundary held (see :class:`MaxwellCount`)."""
+    n_free = int(network.interior.sum())
+    dofs = 2 * n_free
+    constraints = int(_active(network).sum())
+    degree = network.degree
+    return MaxwellCount(
+        n_nodes=network.n_nodes,
+        n_free=n_free,
+        dofs=dofs,
+        constraints=constraints,
+        floppy_bound=max(0, dofs - constraints),
+        self_stress_bound=max(0, constraints - dofs),
+        mean_degree=2.0 * network.n_edges / network.n_nodes,
+        interior_mean_degree=float(degree[network.interior].mean()) if n_free else float("nan"),
+    )
+
+
+# -- numerical null space -----------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class NullSpace:
+    """Floppy modes and self-stresses from the singular values of ``R_I``.
+
+    Attributes:
+        floppy: ``dim null(R_I) = dofs - rank``, the floppy modes of the held network.
+        self_stress: ``rows - rank``, the states of self-stress (``R_I^T s = 0``).
+        rank: number of singular values above ``tolerance``.
+        dofs, rows: ``2 M`` and the number of edges with a free node.
+        tolerance: ``sigma_max * max(rows, dofs) * eps`` (numpy's ``matrix_rank`` default).
+        sigma_max: the largest singular value.
+        sigma_above: the smallest singular value above ``tolerance`` (inf if none).
+        sigma_below: the largest singular value at or below it (0 if none; a zero mode whose
+            dofs exceed the rows has no singular value at all).
+        seconds: time of the SVD.
+    """
+
+    floppy: int
+    self_stress: int
+    rank: int
+    dofs: int
+    rows: int
+    tolerance: float
+    sigma_max: float
+    sigma_above: float
+    sigma_below: float
+    seconds: float
+
+    @property
+    def gap(self) -> float:
+        """``sigma_above / max(sigma_below, tolerance)``: how clearly the rank is decided."""
+        return self.sigma_above / max(self.sigma_below, self.tolerance)
+
+
+def floppy_modes(
+    network: Network, positions: np.ndarray | None = None, *, max_dofs: int = DENSE_MAX_DOFS
+) -> NullSpace:
+    r"""Floppy-mode count ``dim null(R_I)`` from the singular values of the interior block.
+
+    ``R_I`` is :func:`rigidity_matrix` at ``positions`` restricted to the rows of edges with a
+    free node and the columns of the free dofs; its null space is that of the unstressed
+    Hessian ``R_I^T C R_I`` (``C > 0`` does not change it). The rank counts the singular
+    values above ``tol = sigma_max max(rows, dofs) eps``, the usual bound on the round-off of a
+    backward-stable SVD (numpy ``matrix_rank``); :attr:`NullSpace.gap` says how far the
+    nearest singular values sit from it. At random (generic) positions the gap is wide and
+    the count equals the pebble game's (tested); at special positions (a regular lattice)
+    geometric degeneracies make it larger than the generic count.
+
+    Dense SVD (LAPACK gesdd), ``O(rows dofs^2)``: refused above ``max_dofs`` dofs. Beyond,
+    use :func:`pebble_game` (exact for generic positions): scipy has no sparse rank-revealing
+    QR, and ``eigsh`` near zero of the Hessian counts a null space of thousands of modes
+    poorly.
+    """
+    free = _free_dofs(network)
+    dofs = int(free.sum())
+    if dofs > max_dofs:
+        raise ParameterError(
+            f"{dofs} free dofs > max_dofs = {max_dofs}: a dense SVD is too large; use "
+            "pebble_game (exact for generic positions) or raise max_dofs"
+        )
+    from scipy.linalg import svdvals
+
+    active = _active(network)
+    block = rigidity_matrix(network, positions)[active][:, free].toarray()
+    t0 = time.perf_counter()
+    sigma = svdvals(block) if block.size else np.zeros(0)
+    seconds = time.perf_counter() - t0
+    rows = block.shape[0]
+    sigma_max = float(sigma.max(initial=0.0))
+    tolerance = sigma_max * max(rows, dofs) * np.finfo(float).eps
+    above = sigma > tolerance
+    rank = int(above.sum())
+    return NullSpace(
+        floppy=dofs - rank,
+        self_stress=rows - rank,
+        rank=rank,
+        dofs=dofs,
+        rows=rows,
+        tolerance=float(tolerance),
+        sigma_max=sigma_max,
+        sigma_above=float(sigma[above].min(initial=np.inf)),
+        sigma_below=float(sigma[~above].max(initial=0.0)),
+        seconds=seconds,
+    )
+
+
+# -- the pebble game ----------------------------------------------------------------------------
+
+
+class _Pebbles:
+    """The (2, 3) pebble game on ``n`` nodes: two pebbles each, independent edges directed.
+
+    An independent edge is covered by one pebble of its tail; ``out[v]`` lists the heads of
+    the edges ``v`` covers. A free pebble is fetched for ``v`` by a depth-first search along
+    the directed edges to a node with a free pebble and reversing the path (the pebble moves
+    to ``v``, each edge on the path is covered by the pebble of its former head).
+    """
+
+    def __init__(self, n: int):
+        self.free = [2] * n
+        self.out: list[list[int]] = [[] for _ in range(n)]
+
+    def fetch(self, v: int, keep: dict[int, int], dead=None) -> tuple[bool, set]:
+        """Bring one free pebble to ``v``, leaving at least ``keep[x]`` free pebbles on each
+        ``x`` in ``keep`` (these may be passed through: that leaves their free pebbles where
+        they are) and not entering ``dead`` (known to reach none). Returns (found, the visited
+        nodes with those of ``keep`` if not found)."""
+        parent = {v: -1}
+        stack = [v]
+        out, free = self.out, self.free
+        while stack:
+            w = stack.pop()
+            for x in out[w]:
+                if x in parent or (dead is not None and x in dead):
+                    continue
+                parent[x] = w
+                if free[x] > keep.get(x, 0):
+                    free[x] -= 1
+                    while x != v:  # reverse the path v -> ... -> x
+                        p = parent[x]
+                        out[p].remove(x)
+                        out[x].append(p)
+                        x = p
+                    free[v] += 1
+                    return True, set()
+                stack.append(x)
+        return False, set(parent) | set(keep)
+
+    def gather(self, u: int, v: int, on_u: int, on_v: int) -> tuple[bool, set]:
+        """Gather ``on_u`` free pebbles on ``u`` and ``on_v`` on ``v``; on failure, the visited
+        set of the failed search (with ``u``, ``v``)."""
+        while self.free[u] < on_u:
+            found, visited = self.fetch(u, {v: on_v})
+            if not found:
+                return False, visited
+        while self.free[v] < on_v:
+            found, visited = self.fetch(v, {u: on_u})
+            if not found:
+                return False, visited
+        return True, set()
+
+
+@dataclass(frozen=True, eq=False)
+class PebbleGame:
+    """The result of :func:`pebble_game`.
+
+    Attributes:
+        held: True if the boundary was held (one rigid ground), False for the free network.
+        free_pebbles: pebbles left at the end: the dimension of the space of infinitesimal
+            motions (trivial ones included) for generic positions.
+        trivial: the rigid-body motions among them: 3 for the held network (the ground's; every
+            piece touches it), 3 per connected piece of >= 2 nodes and 2 per isolated node for
+            the free network.
+        independent: ``(E,)`` bool, edges found independent (the others are redundant: each
+            closes a state of self-stress). Which edges are redundant depends on the order; how
+            many does not.
+        cluster: ``(E,)`` int, rigid-cluster label of each edge, ``0..n_clusters-1``, labels in
+            order of first appearance; every edge is in exactly one cluster.
+        ground: label of the cluster of the held boundary (``held``), else -1.
+        seconds: ``{"game": ..., "clusters": ...}`` run times.
+    """
+
+    held: bool
+    free_pebbles: int
+    trivial: int
+    independent: np.ndarray
+    cluster: np.ndarray
+    ground: int
+    n_held_edges: int = 0
+    seconds: dict = field(default_factory=dict)
+
+    @property
+    def floppy(self) -> int:
+        """Floppy modes, ``free_pebbles - trivial`` (held: ``dim null(R_I)`` generically)."""
+        return self.free_pebbles - self.trivial
+
+    @property
+    def redundant(self) -> int:
+        """Redundant edges (for the held game, with the held-held edges: the frame implies
+        them)."""
+        return int((~self.independent).sum())
+
+    @property
+    def self_stress(self) -> int:
+        """Independent states of self-stress: ``redundant`` less, for the held game, the edges
+        joining two held nodes (= ``rows - rank R_I``, generically)."""
+        return self.redundant - self.n_held_edges
+
+    @property
+    def n_clusters(self) -> int:
+        return int(self.cluster.max(initial=-1)) + 1
+
+    def cluster_sizes(self) -> np.ndarray:
+        """``(n_clusters,)`` number of edges in each rigid cluster."""
+        return np.bincount(self.cluster, minlength=self.n_clusters)
+
+    def largest_cluster_fraction(self) -> float:
+        """Fraction of the edges in the largest rigid cluster."""
+        return float(self.cluster_sizes().max(initial=0)) / max(1, len(self.cluster))
+
+
+def _ground_frame(boundary_nodes: np.ndarray) -> list[tuple[int, int]]:
+    """A minimally rigid (Laman) frame on the held nodes: ``b0-b1`` and every other to both."""
+    b = boundary_nodes.tolist()
+    if len(b) < 2:
+        return []
+    frame = [(b[0], b[1])]
+    for c in b[2:]:
+        frame += [(b[0], c), (b[1], c)]
+    return frame
+
+
+def pebble_game(
+    network: Network, *, held: bool = True, edges: np.ndarray | None = None
+) -> PebbleGame:
+    r"""The 2D pebble game: generic floppy modes, self-stresses and rigid clusters.
+
+    Jacobs & Thorpe, PRL 75, 4051 (1995); Jacobs & Hendrickson, J. Comput. Phys. 137, 346
+    (1997). Every node has two pebbles (its dofs). An edge ``(u, v)`` is independent iff four
+    free pebbles can be gathered on ``u`` and ``v`` (Laman's count: no subgraph of ``n`` nodes
+    has more than ``2n - 3`` independent edges); one of them then covers it, else it is
+    redundant. For generic positions the free pebbles left are ``2N - rank R``, exactly.
+
+    **Held boundary.** The held nodes act together as one rigid body (the ground): they are
+    joined first by a minimally rigid frame of ``2|B| - 3`` extra edges (``b0 b1`` and each
+    other held node to both), after which the game runs on the network's edges. Motions of the
+    framed network are the held network's floppy modes plus the ground's 3 rigid-body
+    motions, so ``floppy = free pebbles - 3 = dim null(R_I)`` for generic positions. Edges
+    joining two held nodes come out redundant (they are implied by the frame) and belong to
+    the ground's cluster.
+
+    **Rigid clusters** (Jacobs & Hendrickson's decomposition): for an edge not yet labelled,
+    three pebbles are pinned on its nodes (its rigid-body motions); every node reachable from
+    the growing cluster that cannot get a free pebble is rigid with it (with all the nodes its
+    failed search visited); the edges with both nodes in the set form the cluster.
+
+    Args:
+        network: the network; only its topology (and ``boundary``) is used: the result holds
+            for generic positions.
+        held: hold the boundary (default) or play on the free network.
+        edges: ``(E', 2)`` edges to play instead of ``network.edges`` (e.g. a subset).
+
+    Returns:
+        A :class:`PebbleGame` (edge arrays follow ``edges``).
+    """
+    t0 = time.perf_counter()
+    n = network.n_nodes
+    edges = network.edges if edges is None else np.asarray(edges, dtype=np.int64)
+    pairs = [tuple(e) for e in edges.tolist()]
+    frame = _ground_frame(np.flatnonzero(network.boundary)) if held else []
+    game = _Pebbles(n)
+    independent = np.zeros(len(pairs), dtype=bool)
+    # region[v]: id of the latest rigid region (a failed search) that v was found in. Regions
+    # stay rigid as edges are added, so an edge inside one is redundant with no search.
+    region = [-1] * n
+    n_regions = 0
+    for k, (u, v) in enumerate(frame + pairs):
+        if region[u] >= 0 and region[u] == region[v]:
+            continue
+        ok, visited = game.gather(u, v, 2, 2)
+        if ok:
+            game.free[u] -= 1
+            game.out[u].append(v)
+            if k >= len(frame):
+                independent[k - len(frame)] = True
+        else:
+            if k < len(frame):  # a Laman frame is independent; this cannot happen
+                raise RuntimeError("pebble game: the ground frame came out redundant")
+            for w in visited:
+                region[w] = n_regions
+            n_regions += 1
+    free_pebbles = sum(game.free)
+    t1 = time.perf_counter()
+
+    all_pairs = frame + pairs
+    neighbours: list[list[tuple[int, int]]] = [[] for _ in range(n)]
+    for k, (u, v) in enumerate(all_pairs):
+        neighbours[u].append((v, k))
+        neighbours[v].append((u, k))
+    label = np.full(len(all_pairs), -1, dtype=np.int64)
+    n_clusters = 0
+    for k, (u, v) in enumerate(all_pairs):
+        if label[k] >= 0:
+            continue
+        ok, _ = game.gather(u, v, 2, 1)
+        if not ok:  # two nodes joined by an edge always give three pebbles
+            raise RuntimeError(f"pebble game: cannot pin edge {k} ({u}, {v})")
+        pinned = {u: 2, v: game.free[v]}  # the pair's 3 rigid-body motions
+        rigid = {u, v}
+        floppy_here: set[int] = set()
+        queue = [w for w, _ in neighbours[u]] + [w for w, _ in neighbours[v]]
+        dead: set[int] = set()  # rigid nodes but u, v: closed, no pebble to take
+        while queue:
+            w = queue.pop()
+            if w in rigid or w in floppy_here:
+                continue
+            if game.free[w]:
+                floppy_here.add(w)
+                continue
+            found, visited = game.fetch(w, pinned, dead=dead)
+            if found:
+                floppy_here.add(w)
+                continue
+            for x in visited - rigid:
+                rigid.add(x)
+                dead.add(x)
+                queue.extend(y for y, _ in neighbours[x])
+        for x in rigid:
+            for y, e in neighbours[x]:
+                if label[e] < 0 and y in rigid:
+                    label[e] = n_clusters
+        n_clusters += 1
+    # Relabel the network's edges 0.. in order of appearance; the frame's label is the ground.
+    network_labels = label[len(frame) :]
+    _, first, inverse = np.unique(network_labels, return_index=True, return_inverse=True)
+    order = np.argsort(np.argsort(first))
+    cluster = order[inverse]
+    ground = -1
+    if frame:
+        hits = np.flatnonzero(network_labels == label[0])
+        ground = int(cluster[hits[0]]) if hits.size else -1
+    if held:
+        # The framed network is one piece (every piece touches the boundary): 3 rigid motions;
+        # a single held node has no frame, and holding it removes only its 2 translations.
+        trivial = 3 if frame else 2
+    else:
+        adjacency = sp.coo_matrix((np.ones(len(pairs)), (edges[:, 0], edges[:, 1])), shape=(n, n))
+        _, labels = connected_components(adjacency, directed=False)
+        sizes = np.bincount(labels)
+        trivial = int(3 * (sizes >= 2).sum() + 2 * (sizes == 1).sum())
+    return PebbleGame(
+        held=held,
+        free_pebbles=int(free_pebbles),
+        trivial=int(trivial),
+        independent=independent,
+        cluster=cluster.astype(np.int64),
+        ground=ground,
+        n_held_edges=int(network.boundary[edges].all(axis=1).sum()) if held else 0,
+        seconds={"game": t1 - t0, "clusters": time.perf_counter() - t1},
+    )
+
+
+# -- the linear shear modulus of the unstressed network -------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class LinearModulus:
+    r"""The linear shear modulus of the unstressed network, from :func:`linear_modulus`.
+
+    Attributes:
+        mu: ``mu_network + mu_held`` (force per length, 2D), the ``gamma -> 0`` limit of
+            :func:`lmpnet.shear.shear_modulus` for ``rest_length = l0``.
+        mu_network: the part of the edges with a free node, after the interior relaxed:
+            ``|r|^2 / A`` with ``r`` the least-squares residual. Zero iff floppy.
+        mu_held: the part of the edges joining two held nodes, which no interior motion can
+            relax: ``(1/A) sum_{b held} c2 (n_b . du_b)^2`` (``du_b`` their affine shear).
+        mu_affine: ``(1/A) sum_b c2 (n_{x,b} r_{y,b})^2``, the modulus of the affine
+            displacement (an upper bound on ``mu``).
+        mu0: ``sqrt(3) k / 4`` (mean ``k``), as :class:`lmpnet.shear.ShearModulus`.
+        resolution: the solver's resolution on ``mu_network``, ``rho^2 / A`` with
+            ``rho = btol |b| + atol |A| |u|`` (LSMR's stopping test for a compatible system):
+            a floppy network's computed ``mu_network`` is below it.
+        floppy: ``mu_network <= resolution``: the affine shear of the boundary extends to a
+            zero-energy motion of everything but the held-held edges.
+        displacement: ``(N, 2)`` displacement per unit strain (boundary: affine; interior: the
+            least-squares solution, floppy components of minimal norm).
+        stretch: ``(E,)`` first-order stretch per unit strain ``R u`` of each edge.
+        istop, iterations: LSMR's stop code and iterations.
+        seconds: run time.
+    """
+
+    mu: float
+    mu_network: float
+    mu_held: float
+    mu_affine: float
+    mu0: float
+    resolution: float
+    floppy: bool
+    displacement: np.ndarray
+    stretch: np.ndarray
+    istop: int
+    iterations: int
+    seconds: float
+
+    @property
+    def ratio(self) -> float:
+        """``mu / mu_affine``."""
+        return self.mu / self.mu_affine
+
+    def __repr__(self) -> str:
+        state = "FLOPPY" if self.floppy else "rigid"
+        return (
+            f"LinearModulus({state}, mu={self.mu:.6g} (network {self.mu_network:.3g}, held "
+            f"{self.mu_held:.3g}), mu/mu_affine={self.ratio:.4g}, resolution "
+            f"{self.resolution:.2g}, {self.iterations} LSMR iterations)"
+        )
+
+
+def _shear_field(network: Network, x: np.ndarray) -> np.ndarray:
+    """``(N, 2)`` affine simple shear per unit strain ``(y - y_c, 0)`` (lmpnet.relaxation)."""
+    y_c = 0.5 * (network.cell[1] + network.cell[3])
+    u = np.zeros_like(x)
+    u[:, 0] = x[:, 1] - y_c
+    return u
+
+
+def linear_modulus(
+    network: Network,
+    positions: np.ndarray | None = None,
+    *,
+    atol: float = 1e-12,
+    btol: float = 1e-12,
+    maxiter: int | None = None,
+) -> LinearModulus:
+    r"""Linear shear modulus of the unstressed network at ``positions`` (initial by default).
+
+    The springs are taken at rest at ``positions`` (rest lengths equal to the lengths there);
+    ``c2`` comes from the network (``k`` and the ``D`` switch; the quartic law has the same
+    curvature ``c2`` at rest). With the boundary held at its affine shear ``u_B = gamma
+    (y - y_c, 0)``, to second order in ``gamma``
+
+    .. math::
+
+        E(\gamma) = \tfrac12 \min_{u_I} \| C^{1/2} (R_I u_I + R_B u_B) \|^2, \qquad
+        \mu = 2 E / (A \gamma^2),
+
+    a sparse linear least-squares problem, solved by LSMR (Fong & Saunders 2011) on
+    ``A = C^{1/2} R_I`` and ``b = C^{1/2} R_B u_B`` over the edges with a free node; the edges
+    joining two held nodes give ``mu_held`` directly. LSMR needs no factorization and copes
+    with the floppy null space: from ``u = 0`` its iterates stay in ``range(A^T)``, so they
+    converge to the minimal-norm solution.
+
+    Floppy or rigid: ``mu_network = 0`` exactly iff ``b`` is in ``range(A)`` (the affine shear
+    of the boundary extends to a zero-energy motion of the interior). LSMR stops on a
+    compatible system when ``|r| <= rho = btol |b| + atol |A| |u|``, so the verdict is
+    ``floppy = mu_network <= rho^2 / A`` (:attr:`LinearModulus.resolution`).
+
+    Args:
+        network: the network (its ``rest_length`` is not used: see above).
+        positions: ``(N, 2)`` where the springs are at rest.
+        atol, btol: LSMR's tolerances (default 1e-12).
+        maxiter: LSMR iterations (default ``20 x`` the free dofs).
+
+    Raises:
+        ConvergenceError: LSMR stopped on its iteration limit.
+    """
+    t0 = time.perf_counter()
+    x = _positions(network, positions)
+    springs = Springs.of(network, "harmonic")
+    root_c = np.sqrt(springs.c2)
+    rmat = rigidity_matrix(network, x)
+    free = _free_dofs(network)
+    u_aff = _shear_field(network, x)
+    stretch_aff = rmat @ u_aff.ravel()
+    area = network.area
+    mu_affine = float((springs.c2 * stretch_aff**2).sum() / area)
+    active = _active(network)
+    held_edges = ~active
+    mu_held = float((springs.c2[held_edges] * stretch_aff[held_edges] ** 2).sum() / area)
+    u = u_aff.ravel().copy()
+    u[free] = 0.0
+    a = sp.diags(root_c[active]) @ rmat[active][:, free]
+    b = root_c[active] * (rmat[active][:, ~free] @ u[~free])
+    from scipy.sparse.linalg import lsmr
+
+    n_free = int(free.sum())
+    maxiter = 20 * max(n_free, 1) if maxiter is None else int(maxiter)
+    if n_free:
+        sol, istop, itn, norm_r, _, norm_a, _, norm_x = lsmr(
+            a, -b, atol=atol, btol=btol, maxiter=maxiter, conlim=1e30
+        )
+    else:
+        sol, istop, itn = np.zeros(0), 0, 0
+        norm_r, norm_a, norm_x = float(np.linalg.norm(b)), 0.0, 0.0
+    if istop == 7:
+        raise ConvergenceError(
+            f"linear_modulus: LSMR reached maxiter = {maxiter} (residual {norm_r:.3g}, "
+            f"|A^T r| not below atol = {atol:g}); raise maxiter"
+        )
+    u[free] = sol
+    stretch = rmat @ u
+    r = root_c[active] * stretch[active]  # the residual A u + b, recomputed
+    mu_network = float(r @ r / area)
+    rho = btol * float(np.linalg.norm(b)) + atol * float(norm_a) * float(norm_x)
+    resolution = rho * rho / area
+    return LinearModulus(
+        mu=mu_network + mu_held,
+        mu_network=mu_network,
+        mu_held=mu_held,
+        mu_affine=mu_affine,
+        mu0=float(np.sqrt(3.0) * np.mean(network.k) / 4.0),
+        resolution=float(resolution),
+        floppy=bool(mu_network <= resolution),
+        displacement=u.reshape(-1, 2),
+        stretch=stretch,
+        istop=int(istop),
+        iterations=int(itn),
+        seconds=time.perf_counter() - t0,
+    )
+
+
+# -- the report -----------------------------------------------------------------------------------
+
+
+def held_rows(network: Network) -> tuple[np.ndarray, np.ndarray]:
+    """``(N,)`` bool masks of the bottom and the top held rows: boundary nodes within
+    ``l_tri / 2`` of the cell's lower and upper edges (row 0 and row ``ny - 1`` of the lattices
+    for ``dl < 0.43``; half of class IV's boundary layer)."""
+    y = network.positions[:, 1]
+    _, ylo, _, yhi = network.cell
+    half = 0.5 * network.l_tri
+    return network.boundary & (y < ylo + half), network.boundary & (y > yhi - half)
+
+
+def _spanning_cluster(network: Network, game: PebbleGame) -> int:
+    """Label of the largest rigid cluster with a node in both held rows, else -1."""
+    bottom, top = held_rows(network)
+    ends = network.edges
+    best, best_size = -1, 0
+    sizes = game.cluster_sizes()
+    touches_bottom = np.zeros(game.n_clusters, dtype=bool)
+    touches_top = np.zeros(game.n_clusters, dtype=bool)
+    for side, mask in ((touches_bottom, bottom), (touches_top, top)):
+        side[game.cluster[mask[ends].any(axis=1)]] = True
+    for c in np.flatnonzero(touches_bottom & touches_top):
+        if sizes[c] > best_size:
+            best, best_size = int(c), int(sizes[c])
+    return best
+
+
+@dataclass(frozen=True, eq=False)
+class Rigidity:
+    """Rigidity report of a network (see :func:`rigidity`).
+
+    Attributes:
+        maxwell: Maxwell's count.
+        held: the pebble game with the boundary held (floppy modes, self-stresses, the ground's
+            cluster).
+        free: the pebble game on the free network (rigid clusters for percolation).
+        spanning: label (in ``free.cluster``) of the largest rigid cluster holding a node of the
+            bottom and of the top held row, or -1.
+        tensed: every spring longer than its rest length at the positions (zero rest length:
+            always): the Hessian is then positive definite, nothing is floppy.
+        unstressed: every spring at its rest length at the positions.
+        linear: the linear modulus of the unstressed network, if asked for.
+    """
+
+    maxwell: MaxwellCount
+    held: PebbleGame
+    free: PebbleGame
+    spanning: int
+    tensed: bool
+    unstressed: bool
+    linear: LinearModulus | None = None
+
+    @property
+    def floppy_modes(self) -> int:
+        """Floppy modes of the unstressed held network (pebble game, generic positions)."""
+        return self.held.floppy
+
+    @property
+    def self_stresses(self) -> int:
+        return self.held.self_stress
+
+    @property
+    def spans(self) -> bool:
+        """A rigid cluster connects the bottom and the top held rows."""
+        return self.spanning >= 0
+
+    @property
+    def spanning_fraction(self) -> float:
+        """Fraction of the edges in the spanning rigid cluster (0 without one)."""
+        if self.spanning < 0:
+            return 0.0
+        return float(self.free.cluster_sizes()[self.spanning]) / len(self.free.cluster)
+
+    @property
+    def ground_fraction(self) -> float:
+        """Fraction of the edges rigidly connected to the held boundary (held game)."""
+        return float(np.mean(self.held.cluster == self.held.ground))
+
+    @property
+    def rigid(self) -> bool:
+        """Rigid against shear: tensed (prestress) or, unstressed, a spanning rigid cluster."""
+        return self.tensed or self.spans
+
+    def summary(self) -> str:
+        m = self.maxwell
+        text = (
+            f"z = {m.mean_degree:.4f}, Maxwell floppy >= {m.floppy_bound}, pebble game: "
+            f"{self.floppy_modes} floppy mode(s), {self.self_stresses} self-stress(es), "
+            f"largest rigid cluster {self.free.largest_cluster_fraction():.3f} of the edges, "
+            f"{'spanning' if self.spans else 'no spanning'} rigid cluster, ground cluster "
+            f"{self.ground_fraction:.3f}"
+        )
+        if self.tensed:
+            text += "; every spring is in tension: rigid whatever the count"
+        if self.linear is not None:
+            text += f"; {self.linear!r}"
+        return text
+
+
+def _rest_state(network: Network, x: np.ndarray) -> tuple[bool, bool]:
+    """(tensed, unstressed) at positions ``x``."""
+    l = network.lengths(x)
+    lt = network.rest_length
+    tensed = bool(np.all((lt == 0) | (l > lt)))
+    unstressed = bool(np.all(np.abs(l - lt) <= UNSTRESSED_RTOL * np.maximum(l, lt)))
+    return tensed, unstressed
+
+
+def rigidity(
+    network: Network, positions: np.ndarray | None = None, *, modulus: bool = True
+) -> Rigidity:
+    """Maxwell count, pebble games (held and free) and, optionally, the linear modulus.
+
+    The combinatorial parts hold for the unstressed version of the network (springs at rest
+    at ``positions``) at generic positions; ``tensed`` says whether the network's own rest
+    lengths make it rigid regardless (zero rest length: always).
+
+    Args:
+        network: the network.
+        positions: ``(N, 2)`` (default: the initial positions).
+        modulus: also compute :func:`linear_modulus` (~1-3 s at the paper's size near z = 4).
+    """
+    x = _positions(network, positions)
+    tensed, unstressed = _rest_state(network, x)
+    free = pebble_game(network, held=False)
+    return Rigidity(
+        maxwell=maxwell_count(network),
+        held=pebble_game(network, held=True),
+        free=free,
+        spanning=_spanning_cluster(network, free),
+        tensed=tensed,
+        unstressed=unstressed,
+        linear=linear_modulus(network, x) if modulus else None,
+    )
+
+
+# -- floppy or rigid: the verdict on a measured modulus -------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class ModulusVerdict:
+    """Whether a shear modulus is that of a rigid network, from :func:`classify_modulus`.
+
+    Attributes:
+        verdict: ``"rigid"``, ``"floppy"`` or ``"undetermined"``.
+        reason: one sentence saying why, with the numbers.
+        mu: the measured modulus that was classified (NaN if none was given).
+        report: the :class:`Rigidity` report it rests on (None when tension decided).
+    """
+
+    verdict: str
+    reason: str
+    mu: float
+    report: Rigidity | None = None
+
+    @property
+    def floppy(self) -> bool:
+        return self.verdict == "floppy"
+
+    def __repr__(self) -> str:
+        return f"ModulusVerdict({self.verdict}: {self.reason})"
+
+
+def classify_modulus(state, mu: float | None = None, *, report: Rigidity | None = None):
+    r"""Classify the shear modulus of ``state`` (a Network or a relaxed state) as rigid or floppy.
+
+    - **Tensed** (every spring longer than its rest length at the state's positions; zero rest
+      length always): ``"rigid"``. Each spring's Hessian block is ``g I + h n n^T`` with
+      ``g = t / l > 0`` and ``g + h l^2 = e'' >= g``, so the Hessian is at least the
+      ``g``-weighted Laplacian ``(x) I_2``: positive definite with every piece held, no zero
+      mode, ``mu > 0``.
+    - **Unstressed** (every spring at rest): ``"floppy"`` when the linear modulus of the
+      network's free part vanishes (:attr:`LinearModulus.floppy`: the boundary's affine shear
+      extends to a zero-energy motion) or when no rigid cluster connects the bottom and top
+      held rows (the bulk is floppy; what modulus is left is the held-held springs' own
+      ``mu_held`` and the boundary layer that holding the boundary rigidifies, a surface term
+      that falls as ``1 / L``), else ``"rigid"``.
+    - Otherwise (some springs compressed or at rest, others stretched): ``"undetermined"``.
+
+    Args:
+        state: a :class:`~lmpnet.network.Network` (its initial positions) or a
+            :class:`~lmpnet.relaxation.Relaxed` (its network at its positions).
+        mu: the measured modulus, quoted in ``reason``.
+        report: a :func:`rigidity` report of the same network and positions, to reuse.
+    """
+    network = state if isinstance(state, Network) else state.network
+    x = network.positions if isinstance(state, Network) else np.asarray(state.positions)
+    measured = float("nan") if mu is None else float(mu)
+    quoted = "" if mu is None else f"measured mu = {measured:.6g}; "
+    tensed, unstressed = _rest_state(network, x)
+    if tensed:
+        return ModulusVerdict(
+            "rigid",
+            quoted + "every spring is in tension: the Hessian is positive definite (>= the "
+            "tension-weighted Laplacian (x) I_2), no floppy mode",
+            measured,
+        )
+    if not unstressed:
+        return ModulusVerdict(
+            "undetermined",
+            quoted + "springs neither all in tension nor all at rest: the count does not apply",
+            measured,
+        )
+    if report is None or report.linear is None:
+        report = rigidity(network, x, modulus=True)
+    lin = report.linear
+    numbers = (
+        f"linear mu = {lin.mu:.6g} = {lin.ratio:.4g} mu_affine (held-held springs "
+        f"{lin.mu_held:.3g}, network {lin.mu_network:.3g}), {report.floppy_modes} floppy "
+        f"mode(s), z = {report.maxwell.mean_degree:.4f}"
+    )
+    if lin.floppy:
+        why = "the boundary's shear extends to a zero-energy motion (network part 0)"
+        return ModulusVerdict("floppy", f"{quoted}{why}; {numbers}", measured, report)
+    if not report.spans:
+        why = (
+            "no rigid cluster connects the bottom and top held rows: the bulk is floppy and the "
+            "modulus is the held boundary's and its boundary layer's (a surface term)"
+        )
+        return ModulusVerdict("floppy", f"{quoted}{why}; {numbers}", measured, report)
+    why = (
+        f"a rigid cluster of {report.spanning_fraction:.3f} of the edges connects the bottom "
+        "and top held rows"
+    )
+    return ModulusVerdict("rigid", f"{quoted}{why}; {numbers}", measured, report)
