@@ -219,6 +219,36 @@ def test_unreachable_deletion_fraction():
     assert fraction == pytest.approx(reached / 8485, abs=1e-4)
 
 
+def test_class_iii_min_degree_3_is_the_default():
+    a = make_network("III", seed=5, delete_fraction=0.3)
+    b = make_network("III", seed=5, delete_fraction=0.3, min_degree=3)
+    assert np.array_equal(a.edges, b.edges) and dict(a.params) == dict(b.params)
+    assert "min_degree" not in a.params  # the paper's networks keep their params
+
+
+@pytest.mark.parametrize("min_degree", [1, 2])
+def test_class_iii_below_degree_3(class_i, min_degree):
+    net = make_network("III", seed=11, delete_fraction=0.45, min_degree=min_degree)
+    assert net.params["min_degree"] == min_degree
+    assert net.n_edges == 8485 - round(0.45 * 8485)
+    assert mean_degree(net) < 3.5  # well below Maxwell's 4
+    before, after = class_i.degree, net.degree
+    assert (after >= np.minimum(before, min_degree)).all()
+    assert after.min() <= 2  # the rule did let degrees fall below 3
+    # The same seed and fraction at min_degree 3 fail: it cannot go that far.
+    with pytest.raises(ParameterError, match=r"keeps degree >= 3 \(min_degree = 3"):
+        make_network("III", seed=11, delete_fraction=0.48)
+
+
+def test_class_iii_deletion_never_cuts_a_piece_off():
+    """At min_degree 1 most deletions would strand a node or a chain; each is refused."""
+    with pytest.raises(ParameterError) as info:
+        make_network("III", seed=2, nx=12, ny=12, delete_fraction=0.8, min_degree=1)
+    assert re.search(r"min_degree = 1 and \d+ deletion\(s\) refused", str(info.value))
+    net = make_network("III", seed=2, nx=12, ny=12, delete_fraction=0.6, min_degree=1)
+    assert (net.degree[net.interior] >= 1).all()  # Network itself checks every piece is held
+
+
 # -- class IV ---------------------------------------------------------------------------------
 
 
@@ -320,6 +350,9 @@ def test_missing_seed():
         ("II", {"stiffness_fraction": -0.1}, "stiffness_fraction = -0.1; expected >= 0.0"),
         ("III", {"delete_fraction": 1.2}, "delete_fraction = 1.2; expected <= 1.0"),
         ("III", {"delete_fraction": None}, "delete_fraction = None; expected a number"),
+        ("III", {"min_degree": 0}, "min_degree = 0; expected >= 1"),
+        ("III", {"min_degree": 4}, "min_degree = 4; expected <= 3"),
+        ("III", {"min_degree": 2.0}, "min_degree = 2.0; expected an integer"),
         ("IV", {"n_nodes": 4}, "n_nodes = 4; expected >= 5"),
         ("IV", {"n_nodes": 100.0}, "n_nodes = 100.0; expected an integer"),
         ("IV", {"side": 0.0}, "side = 0.0; expected > 0.0"),
