@@ -245,8 +245,23 @@ def test_class_iii_deletion_never_cuts_a_piece_off():
     with pytest.raises(ParameterError) as info:
         make_network("III", seed=2, nx=12, ny=12, delete_fraction=0.8, min_degree=1)
     assert re.search(r"min_degree = 1 and \d+ deletion\(s\) refused", str(info.value))
-    net = make_network("III", seed=2, nx=12, ny=12, delete_fraction=0.6, min_degree=1)
-    assert (net.degree[net.interior] >= 1).all()  # Network itself checks every piece is held
+    # Without the connectivity rule this one strands a piece (NetworkError: checked by hand);
+    # with it, Network's own check that every piece touches the boundary passes.
+    net = make_network("III", seed=1, nx=12, ny=12, delete_fraction=0.6, min_degree=1)
+    assert (net.degree[net.interior] >= 1).all()
+
+
+def test_still_held_on_a_path():
+    from lmpnet.generate import _still_held
+
+    # held 0 - 1 - 2 - 3 held, and 1 - 4 (a dangling end)
+    held = np.array([True, False, False, True, False])
+    neighbours = [{1}, {0, 2, 4}, {1, 3}, {2}, {1}]
+    neighbours[1].discard(2), neighbours[2].discard(1)
+    assert _still_held(neighbours, held, 1, 2)  # both sides reach the ground
+    neighbours[1].add(2), neighbours[2].add(1)
+    neighbours[1].discard(4), neighbours[4].discard(1)
+    assert not _still_held(neighbours, held, 1, 4)  # node 4 would be cut off
 
 
 # -- class IV ---------------------------------------------------------------------------------
