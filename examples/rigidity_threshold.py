@@ -88,7 +88,7 @@ def main(argv=None) -> None:
             lammps = shear_modulus(net, "harmonic", "lammps", gamma=GAMMA, strict=False)
         seconds = time.perf_counter() - t0
         verdict = rg.classify_modulus(lammps.relaxed, lammps.mu)
-        checks.append((f, net, lin, lammps, verdict, seconds))
+        checks.append((f, net, lin, lammps, verdict, seconds, rg.strain_limit(net, lin)))
         print(f"LAMMPS f = {f}: mu = {lammps.mu:.6g}, linear {lin.mu:.6g}: {verdict.verdict}")
 
     def column(key):
@@ -178,15 +178,20 @@ def main(argv=None) -> None:
         f"## LAMMPS against the linear modulus (seed {args.seeds[0]}, gamma = {GAMMA:g}, "
         "ftol = 1e-10, harmonic law, virial stress)",
         "",
-        "| f | z | LAMMPS mu | linear mu | relative difference | cg iterations (+, -) | "
+        "gamma* = lambda_min / |d lambda_min / d gamma| (lmpnet.rigidity.strain_limit): the "
+        "linear response holds for gamma << gamma*, the relative truncation is ~(gamma / "
+        "gamma*)^2; gamma* = 0 with a floppy mode (no linear regime).",
+        "",
+        "| f | z | LAMMPS mu | linear mu | relative difference | gamma* | cg iterations (+, -) | "
         "seconds | verdict |",
-        "|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
-    for f, net, lin, lammps, verdict, seconds in checks:
+    for f, net, lin, lammps, verdict, seconds, limit in checks:
         its = ", ".join(str(s.iterations) for s in lammps.sheared)
         lines.append(
             f"| {f:.2f} | {2 * net.n_edges / net.n_nodes:.3f} | {lammps.mu:.6g} | {lin.mu:.6g} | "
-            f"{(lammps.mu - lin.mu) / lin.mu:.2e} | {its} | {seconds:.1f} | {verdict.verdict} |"
+            f"{(lammps.mu - lin.mu) / lin.mu:.2e} | {limit:.2g} | {its} | {seconds:.1f} | "
+            f"{verdict.verdict} |"
         )
     lines += ["", "Verdicts:", ""] + [f"- f = {c[0]:.2f}: {c[4].reason}" for c in checks]
     (args.out / "rigidity_threshold.md").write_text("\n".join(lines) + "\n")

@@ -36,8 +36,10 @@ What this module offers:
   squares problem, with its floppy / rigid verdict (:func:`classify_modulus`).
 - :func:`rigidity`: all of the above as one :class:`Rigidity` report.
 
-No maintained Python package implements the pebble game (none on PyPI in this environment's
-package lists), so it is written here, in pure Python: ~1-3 s on the paper's networks.
+No maintained Python package implements the pebble game (none in this environment's PyPI
+package lists), so it is written here, in pure Python. On the paper's networks (2900 nodes,
+4600-6500 edges) the held game with its rigid clusters takes 0.1-0.5 s, the free one about the
+same, and :func:`linear_modulus` 0.2-5 s (LSMR needs most iterations at z ~ 4).
 """
 
 from __future__ import annotations
@@ -68,10 +70,12 @@ __all__ = [
     "pebble_game",
     "rigidity",
     "rigidity_matrix",
+    "strain_limit",
 ]
 
 DENSE_MAX_DOFS = 6000
-"""Largest ``2 M`` for which :func:`floppy_modes` runs a dense SVD (~1 min, 0.3 GB at 6000)."""
+"""Largest ``2 M`` for which :func:`floppy_modes` runs a dense SVD. Measured: 5376 dofs x 5604
+rows (the paper's lattice at z = 3.98) took 182 s on one busy core, 0.25 GB."""
 
 UNSTRESSED_RTOL = 1e-8
 """A state is unstressed when every ``|l - lt| <= UNSTRESSED_RTOL * max(l, lt)``."""
@@ -666,6 +670,65 @@ def linear_modulus(
         iterations=int(itn),
         seconds=time.perf_counter() - t0,
     )
+
+
+def strain_limit(network: Network, linear: LinearModulus | None = None) -> float:
+    r"""The strain ``gamma*`` beyond which the unstressed network's response is not linear.
+
+    Shearing by ``gamma`` stretches the springs by ``gamma s_b`` (``s = R u``, the linear
+    response) and rotates them by ``gamma w_b`` (``w_b`` the transverse part of ``du_b / l_b``),
+    which changes the Hessian by ``gamma G``: each spring's block ``c (n n^T)`` becomes
+    ``c (n n^T + gamma (w n^T + n w^T)) + gamma (c s / l) (I - n n^T)``. The softest interior
+    mode ``phi`` (eigenvalue ``lambda_min`` of ``R_I^T C R_I``) then shifts at the rate
+
+    .. math::
+
+        rac{d\lambda}{d\gamma} = \sum_b c_b \Big[rac{s_b}{l_b} |\Delta\phi_{\perp,b}|^2
+            + 2 (w_b \cdot \Delta\phi_b)(n_b \cdot \Delta\phi_b)\Big]
+
+    and ``gamma* = lambda_min / |d lambda / d gamma|``. The central-difference modulus
+    approaches the linear one only for ``gamma << gamma*`` (relative error ~ ``(gamma /
+    gamma*)^2``, measured, not a bound). Near the threshold ``lambda_min`` is tiny: 8e-6 and
+    ``gamma* = 2.7e-4`` for the paper's class III at z = 4.33 (seed 0), where LAMMPS at
+    ``gamma = 1e-3`` is 0.7 % above the linear modulus and at ``1e-4`` within 0.06 %. Zero with a
+    floppy mode (no linear regime at all).
+
+    Args:
+        network: the network, springs at rest at its initial positions.
+        linear: its :func:`linear_modulus`, to reuse.
+    """
+    from scipy.sparse.linalg import eigsh
+
+    lin = linear_modulus(network) if linear is None else linear
+    springs = Springs.of(network, "harmonic")
+    free = _free_dofs(network)
+    if not free.any():
+        return float("inf")
+    h = springs.hessian(network.positions)[free][:, free].tocsc()
+    scale = float(np.abs(h.diagonal()).max())
+    if h.shape[0] < 3:
+        values, vectors = np.linalg.eigh(h.toarray())
+        lam, vec = values[0], vectors[:, 0]
+    else:
+        values, vectors = eigsh(h, k=1, sigma=-1e-9 * scale, which="LM")
+        lam, vec = values[0], vectors[:, 0]
+    if lam <= 1e-12 * scale:
+        return 0.0
+    phi = np.zeros(2 * network.n_nodes)
+    phi[free] = vec
+    phi = phi.reshape(-1, 2)
+    d = network.bond_vectors()
+    l = np.linalg.norm(d, axis=1)
+    n = d / l[:, None]
+    i, j = network.edges[:, 0], network.edges[:, 1]
+    du = lin.displacement[j] - lin.displacement[i]
+    stretch = np.einsum("bk,bk->b", du, n)
+    w = (du - stretch[:, None] * n) / l[:, None]
+    dp = phi[j] - phi[i]
+    along = np.einsum("bk,bk->b", dp, n)
+    across2 = np.einsum("bk,bk->b", dp, dp) - along**2
+    rate = np.sum(springs.c2 * (stretch / l * across2 + 2 * np.einsum("bk,bk->b", w, dp) * along))
+    return float(lam / abs(rate)) if rate else float("inf")
 
 
 # -- the report -----------------------------------------------------------------------------------

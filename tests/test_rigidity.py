@@ -276,6 +276,9 @@ def test_lammps_modulus_of_an_unstressed_network_is_the_linear_one():
     bound = 1.05 * abs(k) * gamma**2 + solver + 1e-12 * lin.mu
     assert abs(lammps.mu - lin.mu) <= bound
     assert abs(lammps.mu - lin.mu) > 0.5 * abs(k) * gamma**2  # the truncation is resolved
+    # ... and it is within the linear regime's estimate (gamma / gamma*)^2.
+    limit = rg.strain_limit(net, lin)
+    assert abs(k) * gamma**2 <= lin.mu * (gamma / limit) ** 2
     assert rg.classify_modulus(lammps.relaxed, lammps.mu).verdict == "rigid"
 
 
@@ -283,6 +286,7 @@ def test_lammps_modulus_of_a_mechanism_is_tiny_and_called_floppy():
     corners = [[0, 0], [2, 0], [0, 2], [2, 2]]
     net = unstressed(framework([*corners, [0.6, 0.9], [1.3, 1.4]], [[0, 4], [4, 5], [5, 3]],
                                [True] * 4 + [False] * 2))  # fmt: skip
+    assert rg.strain_limit(net) == 0.0  # a floppy mode: no linear regime
     lammps = shear_modulus(net, "harmonic", "lammps")
     assert abs(lammps.mu) < 1e-6  # not zero: the solver's residue over 2 gamma
     verdict = rg.classify_modulus(lammps.relaxed, lammps.mu)
