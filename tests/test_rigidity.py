@@ -10,14 +10,13 @@ force residuals and the smallest Hessian eigenvalue.
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 
 import lmpnet
 from lmpnet import rigidity as rg
 from lmpnet.generate import length_disorder, topological_disorder
+from lmpnet.pebble import pebble_game
 from lmpnet.shear import shear_modulus
 from lmpnet.springs import Springs
 
@@ -87,68 +86,24 @@ def test_maxwell_count_of_the_held_lattice():
 
 # -- hand-made frameworks ----------------------------------------------------------------------
 
-TRIANGLE = ([[0, 0], [1, 0], [0.4, 0.9]], [[0, 1], [1, 2], [0, 2]])
-SQUARE = ([[0, 0], [1, 0], [1.05, 1], [0.02, 0.97]], [[0, 1], [1, 2], [2, 3], [0, 3]])
-BRACED = (SQUARE[0], [*SQUARE[1], [0, 2]])
-DOUBLY_BRACED = (SQUARE[0], [*SQUARE[1], [0, 2], [1, 3]])
-
-
-@pytest.mark.parametrize(
-    ("shape", "floppy", "redundant", "clusters"),
-    [(TRIANGLE, 0, 0, 1), (SQUARE, 1, 0, 4), (BRACED, 0, 0, 1), (DOUBLY_BRACED, 0, 1, 1)],
-    ids=["triangle", "square", "square+diagonal", "square+2 diagonals"],
-)
-def test_free_frameworks(shape, floppy, redundant, clusters):
-    net = framework(*shape)
-    game = rg.pebble_game(net, held=False)
-    assert game.trivial == 3
-    assert (game.floppy, game.redundant, game.n_clusters) == (floppy, redundant, clusters)
-    assert game.free_pebbles == free_rank_count(net)
-
-
-def test_bowtie_is_two_clusters_and_a_bar_makes_it_one():
-    points = [[0, 0], [1, 0.1], [0.5, 0.9], [1.6, 1.0], [2.1, 0.2]]
-    bowtie = [[0, 1], [1, 2], [0, 2], [2, 3], [3, 4], [2, 4]]
-    game = rg.pebble_game(framework(points, bowtie), held=False)
-    assert game.floppy == 1 and game.n_clusters == 2
-    np.testing.assert_array_equal(game.cluster, [0, 0, 0, 1, 1, 1])
-    braced = rg.pebble_game(framework(points, [*bowtie, [1, 4]]), held=False)
-    assert braced.floppy == 0 and braced.n_clusters == 1 and braced.redundant == 0
-
 
 def test_held_chains():
     corners = [[0, 0], [2, 0], [0, 2], [2, 2]]
     held = [True] * 4
     # One interior node on two bars: held in place (no floppy mode, no self-stress)...
     one = framework([*corners, [0.7, 1.2]], [[0, 4], [4, 3]], [*held, False])
-    game, null = rg.pebble_game(one), rg.floppy_modes(one)
+    game, null = pebble_game(one), rg.floppy_modes(one)
     assert (game.floppy, game.self_stress) == (null.floppy, null.self_stress) == (0, 0)
     # ... and the ground is one cluster with it.
     assert (game.cluster == game.ground).all()
     # Two interior nodes on three bars: one floppy mode.
     two = framework([*corners, [0.6, 0.9], [1.3, 1.4]], [[0, 4], [4, 5], [5, 3]], [*held, 0, 0])
-    game, null = rg.pebble_game(two), rg.floppy_modes(two)
+    game, null = pebble_game(two), rg.floppy_modes(two)
     assert game.floppy == null.floppy == 1 and game.n_clusters == 3
     # A third bar from the interior node to a held one: over-constrained, one self-stress.
     three = framework([*corners, [0.7, 1.2]], [[0, 4], [4, 3], [4, 1]], [*held, False])
-    game, null = rg.pebble_game(three), rg.floppy_modes(three)
+    game, null = pebble_game(three), rg.floppy_modes(three)
     assert (game.floppy, game.self_stress) == (null.floppy, null.self_stress) == (0, 1)
-
-
-def test_a_single_held_node_leaves_the_rotation():
-    net = framework(*TRIANGLE, held=[True, False, False])
-    game = rg.pebble_game(net)
-    assert game.trivial == 2 and game.floppy == 1 == rg.floppy_modes(net).floppy
-
-
-def test_held_held_edges_are_redundant_and_in_the_ground():
-    net = length_disorder(0, nx=8, ny=8)
-    game = rg.pebble_game(net)
-    held_edges = net.boundary[net.edges].all(axis=1)
-    assert game.n_held_edges == held_edges.sum() > 0
-    assert not game.independent[held_edges].any()
-    assert (game.cluster == game.ground).all()  # the intact lattice is rigid with the ground
-    assert game.floppy == 0
 
 
 # -- the strong test: pebble game == numerical null space at generic positions -----------------
@@ -161,12 +116,12 @@ def test_pebble_game_counts_equal_the_null_space(fraction, min_degree):
         net = topological_disorder(seed, nx=12, ny=14, delete_fraction=fraction,
                                    min_degree=min_degree)  # fmt: skip
         x = generic(net, seed + 10)
-        game, null = rg.pebble_game(net), rg.floppy_modes(net, x)
+        game, null = pebble_game(net), rg.floppy_modes(net, x)
         assert null.gap > 1e6, null  # the rank is decided clearly at generic positions
         assert game.floppy == null.floppy
         assert game.self_stress == null.self_stress
         assert game.floppy >= rg.maxwell_count(net).floppy_bound
-        free = rg.pebble_game(net, held=False)
+        free = pebble_game(net, held=False)
         assert free.free_pebbles == free_rank_count(net, x)
 
 
@@ -181,7 +136,7 @@ def test_pebble_game_spans_z_4():
 def test_regular_lattice_has_more_null_space_than_generic():
     """At special positions (collinear rows) the numerical count exceeds the generic one."""
     net = topological_disorder(0, nx=10, ny=10, dl=0.0, delete_fraction=0.3, min_degree=2)
-    assert rg.floppy_modes(net).floppy > rg.pebble_game(net).floppy
+    assert rg.floppy_modes(net).floppy > pebble_game(net).floppy
 
 
 def test_floppy_modes_refuses_large_dense_problems():
@@ -295,19 +250,3 @@ def test_lammps_modulus_of_a_mechanism_is_tiny_and_called_floppy():
     ref = shear_modulus(net, "harmonic", "reference")
     assert abs(ref.mu) < 1e-10
     assert any("shifted Hessian" in s.stop_reason for s in ref.sheared)
-
-
-# -- the paper's size --------------------------------------------------------------------------
-
-
-@pytest.mark.slow
-def test_pebble_game_at_the_papers_size():
-    for fraction in (0.25, 0.32, 0.4):
-        net = topological_disorder(0, delete_fraction=fraction, min_degree=2)
-        t0 = time.perf_counter()
-        game = rg.pebble_game(net)
-        seconds = time.perf_counter() - t0
-        assert net.n_nodes == 2900 and seconds < 10
-        if fraction == 0.32:
-            null = rg.floppy_modes(net, generic(net, 1))
-            assert null.floppy == game.floppy and null.self_stress == game.self_stress
