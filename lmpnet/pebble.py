@@ -182,6 +182,16 @@ def pebble_game(
 
     Returns:
         A :class:`PebbleGame` (edge arrays follow ``edges``).
+
+    Example:
+        >>> import lmpnet
+        >>> square = lmpnet.Network([[0, 0], [1, 0], [1, 1], [0, 1]],
+        ...                         [[0, 1], [1, 2], [2, 3], [3, 0]], [True, False, False, False])
+        >>> game = pebble_game(square, held=False)
+        >>> game.floppy, game.n_clusters  # a free square shears: one mode, four bars
+        (1, 4)
+        >>> pebble_game(square).floppy  # one corner held: it turns about it as well
+        2
     """
     t0 = time.perf_counter()
     n = network.n_nodes

@@ -594,7 +594,16 @@ def rigidity(
     Args:
         network: the network.
         positions: ``(N, 2)`` (default: the initial positions).
-        modulus: also compute :func:`linear_modulus` (~1-3 s at the paper's size near z = 4).
+        modulus: also compute :func:`linear_modulus` (1-15 s at the paper's size near z = 4).
+
+    Example:
+        >>> from lmpnet.generate import topological_disorder
+        >>> net = topological_disorder(0, nx=12, ny=12, delete_fraction=0.45, min_degree=2)
+        >>> rigidity(net, modulus=False).rigid  # zero rest length: tension holds it
+        True
+        >>> report = rigidity(net.replace(rest_length=net.l0))  # springs at rest
+        >>> report.floppy_modes, report.spans, report.rigid
+        (25, False, False)
     """
     x = _positions(network, positions)
     tensed, unstressed = _rest_state(network, x)

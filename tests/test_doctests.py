@@ -8,10 +8,19 @@ import pytest
 
 import lmpnet.ensemble
 import lmpnet.generate
+import lmpnet.pebble
+import lmpnet.rigidity
 import lmpnet.statistics
 import lmpnet.sweep
 
-MODULES = [lmpnet.ensemble, lmpnet.generate, lmpnet.statistics, lmpnet.sweep]
+MODULES = [
+    lmpnet.ensemble,
+    lmpnet.generate,
+    lmpnet.pebble,
+    lmpnet.rigidity,
+    lmpnet.statistics,
+    lmpnet.sweep,
+]
 
 
 @pytest.mark.parametrize("module", MODULES, ids=lambda m: m.__name__)
