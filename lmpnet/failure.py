@@ -54,7 +54,6 @@ __all__ = [
     "UNTIL",
     "Failure",
     "affine_positions",
-    "held_faces",
     "load_to_failure",
     "spans",
 ]
@@ -77,21 +76,6 @@ def affine_positions(network: Network, positions: np.ndarray, mode: str, strain:
     return out
 
 
-def held_faces(network: Network) -> tuple[np.ndarray, np.ndarray]:
-    """``(N,)`` bool masks of the held nodes on the bottom and on the top face of the cell.
-
-    A held node belongs to the face of the cell it is nearest to (initial positions); a node
-    as near to the bottom (top) as to a side counts as bottom (top).
-    """
-    x, y = network.positions[:, 0], network.positions[:, 1]
-    xlo, ylo, xhi, yhi = network.cell
-    side = np.minimum(np.abs(x - xlo), np.abs(xhi - x))
-    below, above = np.abs(y - ylo), np.abs(yhi - y)
-    bottom = network.boundary & (below <= side) & (below <= above)
-    top = network.boundary & (above <= side) & (above < below)
-    return bottom, top
-
-
 def spans(network: Network) -> bool:
     """True when a path of springs through free nodes joins the bottom face to the top face.
 
@@ -101,7 +85,7 @@ def spans(network: Network) -> bool:
     are left out (the held frame).
     """
     n = network.n_nodes
-    bottom, top = held_faces(network)
+    bottom, top = network.held_faces()
     i, j = network.edges[:, 0], network.edges[:, 1]
     free = network.interior
     rows, cols = [i[free[i] & free[j]]], [j[free[i] & free[j]]]

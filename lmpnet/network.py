@@ -212,6 +212,22 @@ class Network:
         """``(N,)`` int, the number of springs at each node."""
         return np.bincount(self.edges.ravel(), minlength=self.n_nodes)
 
+    def held_faces(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(N,)`` bool masks of the held nodes on the bottom and on the top side of the cell.
+
+        A held node belongs to the side of the cell it is nearest to (initial positions); one
+        as near to the bottom (top) as to a left or right side counts as bottom (top). For the
+        lattices these are the first and last rows; for class IV the boundary layer's nodes
+        nearer the bottom (top) than any other side.
+        """
+        x, y = self.positions[:, 0], self.positions[:, 1]
+        xlo, ylo, xhi, yhi = self.cell
+        side = np.minimum(np.abs(x - xlo), np.abs(xhi - x))
+        below, above = np.abs(y - ylo), np.abs(yhi - y)
+        bottom = self.boundary & (below <= side) & (below <= above)
+        top = self.boundary & (above <= side) & (above < below)
+        return bottom, top
+
     def bond_vectors(self, positions: np.ndarray | None = None) -> np.ndarray:
         """``(E, 2)`` vectors ``x[j] - x[i]`` of the edges ``(i, j)`` (default: initial ones)."""
         x = self.positions if positions is None else positions

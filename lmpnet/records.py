@@ -271,6 +271,8 @@ def modulus_to_record(
     attrs = _prefixed("network", net_attrs)
     for name in ("mu", "mu0", "ratio", "gamma", "average", "error_bound"):
         attrs[name] = getattr(modulus, name)
+    if modulus.verdict is not None:
+        attrs["verdict"], attrs["verdict_reason"] = modulus.verdict.verdict, modulus.verdict.reason
     states = (modulus.relaxed, *modulus.sheared)
     groups = {
         name: relaxed_to_record(state, network=False)

@@ -475,19 +475,9 @@ def strain_limit(network: Network, linear: LinearModulus | None = None) -> float
 # -- the report -----------------------------------------------------------------------------------
 
 
-def held_rows(network: Network) -> tuple[np.ndarray, np.ndarray]:
-    """``(N,)`` bool masks of the bottom and the top held rows: boundary nodes within
-    ``l_tri / 2`` of the cell's lower and upper edges (row 0 and row ``ny - 1`` of the lattices
-    for ``dl < 0.43``; half of class IV's boundary layer)."""
-    y = network.positions[:, 1]
-    _, ylo, _, yhi = network.cell
-    half = 0.5 * network.l_tri
-    return network.boundary & (y < ylo + half), network.boundary & (y > yhi - half)
-
-
 def _spanning_cluster(network: Network, game: PebbleGame) -> int:
     """Label of the largest rigid cluster with a node in both held rows, else -1."""
-    bottom, top = held_rows(network)
+    bottom, top = network.held_faces()
     ends = network.edges
     best, best_size = -1, 0
     sizes = game.cluster_sizes()
@@ -556,6 +546,22 @@ class Rigidity:
     def rigid(self) -> bool:
         """Rigid against shear: tensed (prestress) or, unstressed, a spanning rigid cluster."""
         return self.tensed or self.spans
+
+    def record(self) -> dict:
+        """The report's numbers as plain values (as a results store keeps them); the linear
+        modulus's (``mu``, ``mu_network``, ``mu_held``, ``mu_affine``, ``ratio``) are NaN when it
+        was not computed."""
+        m, lin = self.maxwell, self.linear
+        out = {"mean_degree": m.mean_degree, "maxwell_floppy": m.floppy_bound,
+               "floppy_modes": self.floppy_modes, "self_stresses": self.self_stresses,
+               "largest_cluster": self.free.largest_cluster_fraction(), "spans": self.spans,
+               "spanning_fraction": self.spanning_fraction,
+               "ground_fraction": self.ground_fraction, "tensed": self.tensed,
+               "unstressed": self.unstressed, "rigid": self.rigid,
+               "summary": self.summary()}  # fmt: skip
+        for name in ("mu", "mu_network", "mu_held", "mu_affine", "ratio"):
+            out[f"linear_{name}"] = float("nan") if lin is None else float(getattr(lin, name))
+        return out
 
     def summary(self) -> str:
         m = self.maxwell

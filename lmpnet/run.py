@@ -100,10 +100,12 @@ def summarize(scene: Scene, plan: Plan | None, results: Sequence[Mapping]) -> di
         ``{"stages_run", "pool", "rank", "statistics_table"}`` for the stages in the plan:
         ``pool[measure][sample]`` the concatenated samples (``relaxed``, ``initial``,
         ``degrees``) and ``pool["modulus"]`` (``mu``, ``ratio`` per realization, ``mean``,
-        ``std``) and ``pool["stress_strain"]`` (``gammas``, ``shear_stress`` one row per
-        realization) and ``pool["failure"]`` (``strains``, ``curve`` one row per realization,
-        NaN past its end, ``rigidity_lost_at`` and ``n_broken`` per realization, ``lost_mean``,
-        ``lost_std`` over those that lost rigidity); ``rank[measure][sample]`` a
+        ``std``, ``floppy`` per realization) and ``pool["rigidity"]`` (each number of
+        :meth:`lmpnet.rigidity.Rigidity.record` per realization) and ``pool["stress_strain"]``
+        (``gammas``, ``shear_stress`` one row per realization) and ``pool["failure"]``
+        (``strains``, ``curve`` one row per realization, NaN past its end,
+        ``rigidity_lost_at`` and ``n_broken`` per realization, ``lost_mean``, ``lost_std`` over
+        those that lost rigidity); ``rank[measure][sample]`` a
         :class:`~lmpnet.analysis.Ranking`;
         ``statistics_table`` the ensemble ``row`` and its markdown ``table``. Standard
         deviations have ``ddof = 1`` (NaN for one realization), as in
@@ -128,6 +130,12 @@ def summarize(scene: Scene, plan: Plan | None, results: Sequence[Mapping]) -> di
             pool["stress_strain"] = {"gammas": scene.shear.gammas, "shear_stress": curves}
         if "failure" in results[0]:
             pool["failure"] = _pool_failure([r["failure"] for r in results])
+        if "rigidity" in results[0]:
+            pool["rigidity"] = {key: np.array([r["rigidity"][key] for r in results])
+                                for key in results[0]["rigidity"] if key != "summary"}  # fmt: skip
+        if "shear_modulus" in results[0] and "verdict" in results[0]["shear_modulus"]:
+            pool["modulus"]["floppy"] = np.array([r["shear_modulus"]["verdict"] == "floppy"
+                                                  for r in results])  # fmt: skip
         out["pool"] = pool
     if "rank" in stages:
         out["rank"] = {m: {key: analysis.rank(sample) for key, sample in out["pool"][m].items()}
@@ -224,6 +232,16 @@ def _summary_lines(summary: Mapping[str, Any]) -> list[str]:
     if modulus is not None:
         lines.append(f"  modulus mu = {modulus['mean']:.6g} +- {modulus['std']:.3g} (std), "
                      f"mu/mu0 = {np.mean(modulus['ratio']):.6g}")  # fmt: skip
+    if modulus is not None and np.any(modulus.get("floppy", False)):
+        floppy = int(np.sum(modulus["floppy"]))
+        lines.append(f"  {floppy} of {len(modulus['floppy'])} realizations FLOPPY: their mu is "
+                     "the held boundary's, not a bulk modulus (lmpnet.rigidity)")  # fmt: skip
+    rigid = summary.get("pool", {}).get("rigidity")
+    if rigid is not None:
+        lines.append(f"  rigidity: z = {rigid['mean_degree'].mean():.4f}, floppy modes "
+                     f"{rigid['floppy_modes'].mean():.1f}, {int(rigid['rigid'].sum())} of "
+                     f"{len(rigid['rigid'])} rigid, spanning rigid cluster in "
+                     f"{int(rigid['spans'].sum())}")  # fmt: skip
     failure = summary.get("pool", {}).get("failure")
     if failure is not None:
         lost = failure["rigidity_lost_at"]

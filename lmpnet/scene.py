@@ -14,7 +14,7 @@ are derived from it. An example (every key but ``measure.quantities`` has a defa
     [law]
     name = "quartic"          # harmonic | quartic
     k = 1.0                   # spring constant, > 0
-    rest_length = 0.0         # eigen length lt, >= 0
+    rest_length = 0.0         # eigen length lt, >= 0, or "l0": every spring at rest initially
     D = "class"               # class | l0 | 1 (the stiffness switch, see below)
 
     [engine]
@@ -76,7 +76,7 @@ from typing import Any
 
 import numpy as np
 
-from lmpnet import analysis
+from lmpnet import analysis, rigidity
 from lmpnet import statistics as stats
 from lmpnet.engines import reference
 from lmpnet.engines.lammps.datafile import bond_types
@@ -117,8 +117,9 @@ class Check:
     """What a declared field accepts (``kind``), with its choices or lower bound.
 
     Kinds: ``choice`` (a name of ``values``), ``names`` (a non-empty list of distinct names of
-    ``values``), ``number`` (finite, read as a float), ``integer`` (a TOML integer), ``bool``,
-    ``numbers`` (a list of finite numbers). Bounds: ``>= lo``, or ``> lo`` with ``lo_open``.
+    ``values``), ``number`` (finite, read as a float), ``number_or`` (a number, or a name of
+    ``values``), ``integer`` (a TOML integer), ``bool``, ``numbers`` (a list of finite
+    numbers). Bounds: ``>= lo``, or ``> lo`` with ``lo_open``.
     """
 
     kind: str
@@ -132,6 +133,7 @@ class Check:
             "choice": f"one of {_names(self.values)}",
             "names": f"a non-empty list of distinct names from {_names(self.values)}",
             "number": f"a finite number{bound}",
+            "number_or": f"a finite number{bound} or one of {_names(self.values)}",
             "integer": f"an integer{bound}",
             "bool": "true or false",
             "numbers": "a list of finite numbers",
@@ -145,8 +147,11 @@ class Check:
                 out = tuple(item(f"{key}[{i}]", v) for i, v in enumerate(value))
                 if self.kind == "numbers" or len(set(out)) == len(out):
                     return out
+        elif self.kind == "number_or" and isinstance(value, str):
+            if value in self.values:
+                return value
         elif self._accepts(value):
-            return float(value) if self.kind == "number" else value
+            return float(value) if self.kind in ("number", "number_or") else value
         raise ParameterError(f"{key} = {value!r}: expected {self.allowed()}")
 
     def _accepts(self, value) -> bool:
@@ -242,7 +247,11 @@ class LawSection:
 
     name: str = _field("harmonic", Check("choice", LAWS), "spring law")
     k: float = _field(1.0, Check("number", lo=0.0, lo_open=True), "spring constant, every edge")
-    rest_length: float = _field(0.0, Check("number", lo=0.0), "rest length lt, every edge")
+    rest_length: float | str = _field(
+        0.0,
+        Check("number_or", ("l0",), lo=0.0),
+        "rest length lt, every edge ('l0': at rest initially)",
+    )
     D: str = _field("class", Check("choice", ("class", "l0", "1")), "stiffness switch D")
 
 
@@ -353,6 +362,9 @@ MEASURES: Mapping[str, Measure] = MappingProxyType({
                              "stress-strain curve: stresses from the per-bond forces"),
     "statistics": Measure(("relax", "statistics"), ("statistics_table",), False,
                           "the appendix statistics (one column is relaxed / initial length)"),
+    "rigidity": Measure(("rigidity",), ("pool",), False,
+                        "rigidity of the initial network: Maxwell count, pebble game, rigid "
+                        "clusters; the linear modulus when its springs are at rest"),
     "failure": Measure(("relax", "failure"), ("pool",), False,
                        "loading to failure: stress-strain, broken springs, rigidity loss"),
     "figures": Measure((), ("figures",), False, "figures of the other measurements"),
@@ -434,9 +446,10 @@ class Scene:
             "edge_deletion": p.get("delete_fraction", 0.0) > 0,
             "nearest_neighbour": kind == "IV",
             "quartic": self.law.name == "quartic",
-            "rest_length": self.law.rest_length > 0,
+            "rest_length": self.law.rest_length == "l0" or self.law.rest_length > 0,
             "shear": "modulus" in q or "stress_strain" in q,
             "failure": "failure" in q,
+            "rigidity": "rigidity" in q,
         }
         return tuple(name for name, active in on.items() if active)
 
@@ -509,8 +522,9 @@ def build_network(scene: Scene, seed: int) -> Network:
         changes = {}
         if np.any(network.k != law.k):
             changes["k"] = law.k
-        if np.any(network.rest_length != law.rest_length):
-            changes["rest_length"] = law.rest_length
+        rest = network.l0 if law.rest_length == "l0" else law.rest_length
+        if np.any(network.rest_length != rest):
+            changes["rest_length"] = rest
         if law.D != "class":
             changes["stiffness_disorder"] = law.D == "1"
         return network.replace(**changes) if changes else network
@@ -622,6 +636,8 @@ STAGES: Mapping[str, tuple[str, str]] = MappingProxyType({
     "stretches": ("realization", "analysis.stretches, relaxed"),
     "pores": ("realization", "analysis.pore_areas, relaxed (and initial)"),
     "degrees": ("realization", "analysis.degrees of the network (topology only)"),
+    "rigidity": ("realization", "lmpnet.rigidity.rigidity of the initial network (the linear "
+                                "modulus only if every spring is at rest there)"),
     "failure": ("realization", "from the relaxed state load in [failure] steps, breaking springs "
                                "past the threshold (lmpnet.failure.load_to_failure)"),
     "statistics": ("realization", "statistics.network_statistics(network, relaxed)"),
@@ -744,7 +760,8 @@ def _shear_modulus(scene, plan_, seed, state):
                       average=scene.shear.average, **plan_.relax_options)  # fmt: skip
     return {"mu": m.mu, "mu0": m.mu0, "ratio": m.ratio, "gamma": m.gamma,
             "stress_plus": m.stress_plus, "stress_minus": m.stress_minus,
-            "error_bound": m.error_bound, "sheared": [_record(s) for s in m.sheared]}  # fmt: skip
+            "error_bound": m.error_bound, "sheared": [_record(s) for s in m.sheared],
+            "verdict": m.verdict.verdict, "verdict_reason": m.verdict.reason}  # fmt: skip
 
 
 def _stress_strain(scene, plan_, seed, state):
@@ -760,6 +777,12 @@ def _failure(scene, plan_, seed, state):
     return load_to_failure(_relaxed(state, "failure"), f.threshold, step=f.step,
                           max_strain=f.max_strain, mode=f.mode, until=f.until,
                            **plan_.relax_options).record()  # fmt: skip
+
+
+def _rigidity(scene, plan_, seed, state):
+    network = state["network"]
+    at_rest = bool(np.all(network.rest_length == network.l0))
+    return rigidity.rigidity(network, modulus=at_rest).record()
 
 
 def _sample(stage: str, measure, initial: bool):
@@ -790,6 +813,7 @@ _RUN = {
     "stretches": _sample("stretches", analysis.stretches, initial=False),  # initially all 1
     "pores": _sample("pores", analysis.pore_areas, initial=True),
     "degrees": _degrees,
+    "rigidity": _rigidity,
     "failure": _failure,
     "statistics": _statistics,
 }

@@ -43,6 +43,7 @@ import numpy as np
 from lmpnet.errors import ParameterError
 from lmpnet.network import Network
 from lmpnet.relaxation import Relaxed, relax
+from lmpnet.rigidity import ModulusVerdict, classify_modulus
 
 __all__ = [
     "AVERAGES",
@@ -167,6 +168,9 @@ class ShearModulus:
             second order of the ``c2`` part and the round-off of the stress sum) over ``2 g``.
             NaN if ``lt != 0``. For the harmonic law the round-off term dominates (the sheared
             states are affine equilibria, so the first order vanishes).
+        verdict: whether ``mu`` is a rigid network's (:func:`lmpnet.rigidity.classify_modulus`
+            on the relaxed state: springs in tension are always rigid; springs at rest are
+            floppy when no rigid cluster spans the held rows), or None if not asked for.
     """
 
     mu: float
@@ -178,13 +182,21 @@ class ShearModulus:
     relaxed: Relaxed
     sheared: tuple[Relaxed, Relaxed]
     error_bound: float
+    verdict: ModulusVerdict | None = None
 
     @property
     def ratio(self) -> float:
         """``mu / mu0``."""
         return self.mu / self.mu0
 
+    @property
+    def floppy(self) -> bool:
+        """The network is floppy: ``mu`` is what the held boundary carries, not a bulk modulus."""
+        return self.verdict is not None and self.verdict.floppy
+
     def __repr__(self) -> str:
+        if self.floppy:
+            return f"ShearModulus(FLOPPY, mu={self.mu:.6g}: {self.verdict.reason})"
         return (
             f"ShearModulus(mu={self.mu:.10g}, mu/mu0={self.ratio:.6g}, gamma={self.gamma:g}, "
             f"{self.average}, error <= {self.error_bound:.2g})"
@@ -206,6 +218,7 @@ def shear_modulus(
     *,
     gamma: float = 1e-3,
     average: str = "virial",
+    rigidity: bool = True,
     **options,
 ) -> ShearModulus:
     """Shear modulus ``mu = (sigma_xy(+gamma) - sigma_xy(-gamma)) / (2 gamma)``.
@@ -216,6 +229,8 @@ def shear_modulus(
         law, engine: used when ``state`` is a network.
         gamma: the strain step (default 1e-3, see the module docstring).
         average: ``"virial"`` or ``"length_weighted"`` stress.
+        rigidity: classify the modulus as rigid or floppy (``verdict``; instant for springs in
+            tension, 1-20 s at the paper's size for springs at rest near z = 4).
         **options: :func:`lmpnet.relax` options, for every relaxation.
     """
     if not (np.isfinite(gamma) and gamma > 0):
@@ -238,6 +253,7 @@ def shear_modulus(
         relaxed=relaxed,
         sheared=(plus, minus),
         error_bound=float(error),
+        verdict=classify_modulus(relaxed, mu) if rigidity else None,
     )
 
 

@@ -5,7 +5,7 @@ import pytest
 
 from lmpnet import relax
 from lmpnet.errors import ParameterError
-from lmpnet.failure import affine_positions, held_faces, load_to_failure, spans
+from lmpnet.failure import affine_positions, load_to_failure, spans
 from lmpnet.generate import make_network
 from lmpnet.network import Network
 from lmpnet.shear import shear, stress
@@ -108,7 +108,7 @@ def test_spans():
     x = [[0, 0], [2, 0], [1, 1], [1, 2], [0, 3], [2, 3]]
     boundary = np.array([True, True, False, False, True, True])
     chain = Network(x, [[0, 2], [1, 2], [2, 3], [3, 4], [3, 5]], boundary)
-    bottom, top = held_faces(chain)
+    bottom, top = chain.held_faces()
     np.testing.assert_array_equal(np.flatnonzero(bottom), [0, 1])
     np.testing.assert_array_equal(np.flatnonzero(top), [4, 5])
     assert spans(chain)

@@ -78,6 +78,8 @@ ERRORS = [
     (scene_text(["failure"], failure="threshold = -1"), ["failure.threshold = -1", "> 0"]),
     (scene_text(["failure"], failure="mode = 'twist'"), ["failure.mode = 'twist'", "'stretch'"]),
     (scene_text(["failure"], failure="tresh = 2"), ["unknown key 'failure.tresh'"]),
+    (scene_text(law="rest_length = 'l1'"), ["law.rest_length = 'l1'", ">= 0 or one of 'l0'"]),
+    (scene_text(law="rest_length = -1"), ["law.rest_length = -1", ">= 0 or one of 'l0'"]),
     (SMALL + "[measure]\nquantities = ['lengths']\nranks = true",
      ["unknown key 'measure.ranks'", "allowed: quantities, rank, initial"]),
     (scene_text(network="[network]\nnxx = 8"),
@@ -189,7 +191,9 @@ def _string_keys() -> list[str]:
     keys = set()
     for kind in CLASSES:
         for key, (check, _, allowed) in schema(kind).items():
-            if check in ("choice", "names") or (check == "lammps" and "str" in allowed):
+            if check in ("choice", "names", "number_or") or (
+                check == "lammps" and "str" in allowed
+            ):
                 keys.add(key)
     return sorted(keys)
 
@@ -200,7 +204,7 @@ STRING_KEYS = _string_keys()
 def test_the_string_keys_are_those_expected():
     expected = {"network.kind", "law.name", "law.D", "engine.name", "engine.min_style",
                 "engine.line", "engine.bond_style", "engine.start", "shear.average",
-                "failure.mode", "failure.until",
+                "failure.mode", "failure.until", "law.rest_length",
                 "measure.quantities"}  # fmt: skip
     assert set(STRING_KEYS) == expected
 
@@ -320,6 +324,7 @@ PLANS = [
     (["modulus"], {"engine": "name = 'reference'"}, ("generate", "relax", "shear_modulus", "pool"),
      (True, True, False, True)),
     (["failure"], {}, ("generate", "relax", "failure", "pool"), (True, False, False, False)),
+    (["rigidity"], {}, ("generate", "rigidity", "pool"), (False, False, False, False)),
 ]  # fmt: skip
 
 
@@ -522,3 +527,34 @@ def test_failure_is_an_effect_only_when_measured_and_matches_the_library():
         len(r["failure"]["curve"]) for r in results
     )
     assert pooled["n_broken"].tolist() == [len(r["failure"]["broken"]) for r in results]
+
+
+# Newton stalls on the floppy modes of springs at rest (lmpnet.rigidity's notes); the verdict
+# rests on the rigidity report, not on the modulus's digits.
+@pytest.mark.filterwarnings("ignore:relaxation did not converge")
+def test_springs_at_rest_rigidity_measure_and_the_modulus_verdict():
+    """rest_length = 'l0' puts every spring at rest; the rigidity stage is rigidity()'s record
+    on the initial network; the modulus of a floppy network says so, in the summary too."""
+    from lmpnet.rigidity import rigidity
+
+    network = "[network]\nkind = 'III'\nnx = 14\nny = 14\ndelete_fraction = 0.36"
+    engine = "name = 'reference'\nstrict = false\nmax_iterations = 200"
+    text = scene_text(["rigidity", "modulus"], network=network, law="rest_length = 'l0'",
+                      engine=engine)  # fmt: skip
+    scene = load_scene(text)
+    assert {"rigidity", "rest_length"} <= set(scene.effects) and load_scene(
+        scene.to_toml()
+    ) == scene
+    assert plan(scene).stages == ("generate", "relax", "shear_modulus", "rigidity", "pool")
+    net = build_network(scene, 0)
+    np.testing.assert_array_equal(net.rest_length, net.l0)
+    result = run_realization(scene, None, 0)
+    expected = rigidity(net).record()
+    assert {k: v for k, v in result["rigidity"].items() if k != "summary"} == pytest.approx(
+        {k: v for k, v in expected.items() if k != "summary"}, nan_ok=True
+    )
+    assert not result["rigidity"]["rigid"] and result["shear_modulus"]["verdict"] == "floppy"
+    assert "no rigid cluster" in result["shear_modulus"]["verdict_reason"]
+    pooled = summarize(scene, None, [result])["pool"]
+    assert pooled["modulus"]["floppy"].tolist() == [True]
+    assert pooled["rigidity"]["floppy_modes"].tolist() == [expected["floppy_modes"]]
