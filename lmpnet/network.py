@@ -31,14 +31,14 @@ def _frozen(array: np.ndarray) -> np.ndarray:
     return array
 
 
-def _per_edge(name: str, value, n_edges: int, dtype, default) -> np.ndarray:
+def _per_edge(name: str, value, n_edges: int, dtype, default, per: str = "edge") -> np.ndarray:
     if value is None:
         value = default
     array = np.asarray(value, dtype=dtype)
     if array.ndim == 0:
         array = np.full(n_edges, array, dtype=dtype)
     if array.shape != (n_edges,):
-        raise NetworkError(f"{name}.shape = {array.shape}; expected ({n_edges},) (one per edge)")
+        raise NetworkError(f"{name}.shape = {array.shape}; expected ({n_edges},) (one per {per})")
     return array
 
 
@@ -66,6 +66,12 @@ class Network:
         params: the generator parameters (read-only mapping).
         seed: the generator seed, if any.
         l_tri: the lattice spacing that lengths are measured in (1 for lmpnet's generators).
+        angles: ``(A, 3)`` int triplets ``(i, c, j)`` with bending rigidity (centre ``c``; both
+            arms ``(i, c)`` and ``(c, j)`` are edges; no angle twice). Default: none. Angle
+            ``a`` is LAMMPS angle ``a + 1``. See :mod:`lmpnet.bending` and :meth:`with_bending`.
+        bending_k: ``(A,)`` float > 0, bending stiffness ``kb`` of each angle (energy/rad^2).
+        theta0: ``(A,)`` float in ``[0, pi]``, rest angles in radians; by default the angles
+            of ``positions`` (bending-stress-free as built).
 
     Raises:
         NetworkError: (a ``ValueError``) for any inconsistent input; the message names the field,
@@ -84,6 +90,9 @@ class Network:
     params: Mapping[str, Any] = field(default_factory=dict)
     seed: int | None = None
     l_tri: float = 1.0
+    angles: np.ndarray | None = None
+    bending_k: np.ndarray | float = 1.0
+    theta0: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -174,6 +183,9 @@ class Network:
             raise NetworkError(f"l_tri = {self.l_tri!r}; expected a finite length > 0")
 
         _check_held(n, edges, boundary)
+        angles, bending_k, theta0 = _check_angles(
+            n, edges, positions, self.angles, self.bending_k, self.theta0
+        )
 
         set_(self, "positions", _frozen(positions))
         set_(self, "edges", _frozen(edges))
@@ -185,6 +197,9 @@ class Network:
         set_(self, "cell", cell)
         set_(self, "params", MappingProxyType(dict(self.params)))
         set_(self, "l_tri", float(self.l_tri))
+        set_(self, "angles", _frozen(angles))
+        set_(self, "bending_k", _frozen(bending_k))
+        set_(self, "theta0", _frozen(theta0))
 
     # -- sizes and derived per-node / per-edge quantities ------------------------------------
 
@@ -195,6 +210,10 @@ class Network:
     @property
     def n_edges(self) -> int:
         return self.edges.shape[0]
+
+    @property
+    def n_angles(self) -> int:
+        return self.angles.shape[0]
 
     @property
     def interior(self) -> np.ndarray:
@@ -225,16 +244,57 @@ class Network:
         """A validated copy with some fields changed (``dataclasses.replace``).
 
         New ``positions`` or ``edges`` without an explicit ``l0`` recompute ``l0`` from the
-        (new) positions; use :meth:`keep_edges` to drop edges with their per-edge values.
+        (new) positions, and new ``positions`` or ``angles`` without an explicit ``theta0``
+        recompute ``theta0``; use :meth:`keep_edges` to drop edges with their per-edge values
+        (and the angles that lose an arm).
         """
         if ("positions" in changes or "edges" in changes) and "l0" not in changes:
             changes["l0"] = None
+        if ("positions" in changes or "angles" in changes) and "theta0" not in changes:
+            changes["theta0"] = None
         return dataclasses.replace(self, **changes)
+
+    def with_bending(
+        self,
+        kb: np.ndarray | float,
+        pairs: str = "consecutive",
+        max_deviation: float | None = None,
+        theta0: np.ndarray | None = None,
+    ) -> Network:
+        """A validated copy with bending rigidity ``kb`` on the angles chosen by ``pairs``.
+
+        Args:
+            kb: bending stiffness (energy/rad^2), a scalar or one per chosen angle, >= 0;
+                angles with ``kb = 0`` are left out (``kb = 0`` everywhere: no angles at all,
+                exactly the network without bending).
+            pairs: ``"consecutive"`` or ``"straight"`` (:func:`lmpnet.bending.choose_angles`).
+            max_deviation: radians from pi of a ``"straight"`` pair (default 30 degrees).
+            theta0: rest angles, one per chosen angle; default the initial angles.
+
+        Any angles the network had are replaced.
+        """
+        from lmpnet import bending
+
+        if max_deviation is None:
+            max_deviation = bending.DEFAULT_MAX_DEVIATION
+        elif pairs != "straight":
+            raise NetworkError(f"max_deviation = {max_deviation!r} is for pairs = 'straight' only")
+        angles = bending.choose_angles(self.positions, self.edges, pairs, max_deviation)
+        kb = _per_edge("kb", kb, len(angles), float, 0.0, per="chosen angle")
+        bad = ~(np.isfinite(kb) & (kb >= 0))
+        if bad.any():
+            a = _first_bad(bad)
+            raise NetworkError(f"kb[{a}] = {float(kb[a])!r}; bending stiffness must be >= 0")
+        keep = kb > 0
+        if theta0 is not None:
+            theta0 = _per_edge("theta0", theta0, len(angles), float, 0.0, "chosen angle")[keep]
+        return dataclasses.replace(self, angles=angles[keep], bending_k=kb[keep], theta0=theta0)
 
     def keep_edges(self, keep: np.ndarray, **changes) -> Network:
         """A validated copy with only the edges selected by ``keep`` (mask or indices).
 
-        Every per-edge array (``k``, ``l0``, ``rest_length``, ``stiffness_disorder``) follows.
+        Every per-edge array (``k``, ``l0``, ``rest_length``, ``stiffness_disorder``) follows,
+        and every angle that loses an arm is dropped (with its ``bending_k`` and ``theta0``).
         """
         keep = np.asarray(keep)
         if keep.dtype == bool and keep.shape != (self.n_edges,):
@@ -247,6 +307,16 @@ class Network:
             raise NetworkError(f"keep must be a mask or edge indices in [0, {self.n_edges})")
         per_edge = ("edges", "k", "l0", "rest_length", "stiffness_disorder")
         selected = {name: getattr(self, name)[keep] for name in per_edge}
+        if self.n_angles and "angles" not in changes:
+            kept = _edge_keys(selected["edges"], self.n_nodes)
+            whole = _has_edges(kept, self.angles[:, [0, 1]], self.n_nodes) & _has_edges(
+                kept, self.angles[:, [1, 2]], self.n_nodes
+            )
+            selected.update(
+                angles=self.angles[whole],
+                bending_k=self.bending_k[whole],
+                theta0=self.theta0[whole],
+            )
         return dataclasses.replace(self, **{**selected, **changes})
 
     def check_positions(self, positions: np.ndarray, name: str = "positions") -> np.ndarray:
@@ -301,6 +371,77 @@ class Network:
 
 def _rebuild(cls, values):
     return cls(**values)
+
+
+def _edge_keys(edges: np.ndarray, n: int) -> np.ndarray:
+    """Sorted unique keys ``min * n + max`` of undirected edges."""
+    return np.sort(np.minimum(edges[:, 0], edges[:, 1]) * n + np.maximum(edges[:, 0], edges[:, 1]))
+
+
+def _has_edges(keys: np.ndarray, pairs: np.ndarray, n: int) -> np.ndarray:
+    """``(P,)`` bool: is each node pair ``(P, 2)`` an edge (``keys`` from :func:`_edge_keys`)?"""
+    if len(keys) == 0:
+        return np.zeros(len(pairs), dtype=bool)
+    query = np.minimum(pairs[:, 0], pairs[:, 1]) * n + np.maximum(pairs[:, 0], pairs[:, 1])
+    where = np.clip(np.searchsorted(keys, query), 0, len(keys) - 1)
+    return keys[where] == query
+
+
+def _check_angles(n, edges, positions, angles, bending_k, theta0):
+    """Validated ``angles (A, 3)``, ``bending_k (A,)``, ``theta0 (A,)`` (module docstring)."""
+    from lmpnet.bending import angles_at
+
+    angles = np.empty((0, 3), dtype=np.int64) if angles is None else np.asarray(angles)
+    if angles.size == 0:
+        angles = np.empty((0, 3), dtype=np.int64)
+    if angles.ndim != 2 or angles.shape[1] != 3:
+        raise NetworkError(f"angles.shape = {angles.shape}; expected (A, 3)")
+    if not np.issubdtype(angles.dtype, np.integer):
+        raise NetworkError(f"angles.dtype = {angles.dtype}; expected an integer type")
+    angles = angles.astype(np.int64)
+    n_angles = len(angles)
+    out = (angles < 0) | (angles >= n)
+    if out.any():
+        a = _first_bad(out.any(axis=1))
+        raise NetworkError(f"angles[{a}] = {angles[a].tolist()} is out of range [0, {n})")
+    same = angles[:, 0] == angles[:, 2]
+    if same.any():
+        a = _first_bad(same)
+        raise NetworkError(f"angles[{a}] = {angles[a].tolist()} has the same arm twice")
+    keys = _edge_keys(edges, n)
+    for arm, cols in (("(i, c)", [0, 1]), ("(c, j)", [1, 2])):
+        missing = ~_has_edges(keys, angles[:, cols], n)
+        if missing.any():
+            a = _first_bad(missing)
+            raise NetworkError(
+                f"angles[{a}] = {angles[a].tolist()}: its arm {arm} = "
+                f"{angles[a, cols].tolist()} is not an edge"
+            )
+    if n_angles:
+        key = np.column_stack(
+            [angles[:, 1], angles[:, [0, 2]].min(axis=1), angles[:, [0, 2]].max(axis=1)]
+        )
+        _, first, counts = np.unique(key, axis=0, return_index=True, return_counts=True)
+        if (counts > 1).any():
+            repeated = key[first[counts > 1][0]]
+            where = np.flatnonzero((key == repeated).all(axis=1))
+            raise NetworkError(
+                f"angles{where.tolist()} repeat the angle {angles[where[0]].tolist()} "
+                f"({int((counts > 1).sum())} repeated angle(s))"
+            )
+    kb = _per_edge("bending_k", bending_k, n_angles, float, 1.0, per="angle")
+    bad = ~(np.isfinite(kb) & (kb > 0))
+    if bad.any():
+        a = _first_bad(bad)
+        raise NetworkError(f"bending_k[{a}] = {float(kb[a])!r}; must be finite and > 0")
+    if theta0 is None:
+        theta0 = angles_at(positions, angles)
+    theta0 = _per_edge("theta0", theta0, n_angles, float, 0.0, per="angle")
+    bad = ~(np.isfinite(theta0) & (theta0 >= 0) & (theta0 <= np.pi))
+    if bad.any():
+        a = _first_bad(bad)
+        raise NetworkError(f"theta0[{a}] = {float(theta0[a])!r}; expected radians in [0, pi]")
+    return angles, kb, theta0
 
 
 def _check_held(n: int, edges: np.ndarray, boundary: np.ndarray) -> None:

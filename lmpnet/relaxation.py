@@ -120,9 +120,9 @@ class Relaxed:
     def error_bound(self) -> float:
         """Bound on ``||x - x*||_2`` (so on every node's error): ``(force_norm + floor) / mu``.
 
-        ``mu`` is the strong-convexity modulus of :meth:`lmpnet.springs.Springs.convexity`
-        (one sparse eigenvalue; NaN when rest lengths are non-zero). The measured force norm
-        itself carries round-off, up to :attr:`force_floor`, which is added: without it the
+        ``mu`` is the strong-convexity modulus of :meth:`lmpnet.springs.Springs.convexity` (one
+        sparse eigenvalue; NaN when rest lengths are non-zero or with bending). The measured force
+        norm itself carries round-off, up to :attr:`force_floor`, which is added: without it the
         bound was exceeded by 0.06 % in 3 of 355 benchmark runs (FIRE, whose residual lies in
         the softest mode, where the bound is attained).
         """
@@ -204,6 +204,10 @@ def force_floor(springs: Springs, network: Network, positions: np.ndarray) -> fl
     and a network shifted 1000 l_tri from the origin: LAMMPS cg/hftn stalled at 0.4-0.6 of it,
     the exact sparse solve (harmonic) lands at 1.2-3 times it, Newton at 0.4-0.65 times it. A
     ``ftol`` below it may not be reachable by any engine; well below it, it is not.
+
+    Angles (bending) add the same kind of term per angle and node
+    (:meth:`lmpnet.bending.Bending.force_floor_terms`: force magnitude plus a bound on the norm
+    of the angle's Hessian block times the coordinates' magnitude).
     """
     x = np.asarray(positions, dtype=float)
     d = springs.bond_vectors(x)
@@ -219,6 +223,8 @@ def force_floor(springs: Springs, network: Network, positions: np.ndarray) -> fl
     total = np.zeros(network.n_nodes)
     np.add.at(total, i, term)
     np.add.at(total, j, term)
+    if springs.bending is not None:
+        total += springs.bending.force_floor_terms(x)
     return float(np.finfo(float).eps * np.sqrt(total[network.interior].sum()))
 
 

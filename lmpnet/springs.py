@@ -21,6 +21,11 @@ the single place where LAMMPS's conventions are converted:
     bond_style harmonic:  E = K (r - r0)^2                        K = c2/2, r0 = lt
     bond_style class2:    E = K2 dr^2 + K3 dr^3 + K4 dr^4          K2 = c2/2, K3 = 0, K4 = c4/4
     bond_style table:     rows (r, E(r), F(r) = -dE/dr)
+
+A network with angles (bending rigidity, :mod:`lmpnet.bending`) adds their energy: ``Springs``
+carries them as ``bending`` and :meth:`Springs.energy`, :meth:`Springs.forces`,
+:meth:`Springs.hessian` and :meth:`Springs.hessian_bound` include it. Without angles
+``bending`` is None and nothing is computed for it.
 """
 
 from __future__ import annotations
@@ -30,6 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
+from lmpnet.bending import Bending
 from lmpnet.errors import ParameterError
 from lmpnet.network import Network
 
@@ -86,6 +92,7 @@ class Springs:
         n_nodes: number of nodes ``N``.
         c2, c4: ``(E,)`` coefficients of ``r^2 / 2`` and ``r^4 / 4`` (``c4 = 0`` for harmonic).
         lt: ``(E,)`` rest lengths.
+        bending: the network's angles (:class:`lmpnet.bending.Bending`), or None (no angles).
     """
 
     law: str
@@ -94,10 +101,12 @@ class Springs:
     c2: np.ndarray
     c4: np.ndarray
     lt: np.ndarray
+    bending: Bending | None = None
 
     @classmethod
     def of(cls, network: Network, law: str) -> Springs:
-        """The springs of ``network`` under ``law`` (c2, c4 from k, l0 and the D switch)."""
+        """The springs of ``network`` under ``law`` (c2, c4 from k, l0 and the D switch), with
+        the network's angles, if any."""
         check_law(law)
         sd = network.stiffness_disorder
         # D = 1 divides by l0; Network guarantees l0 > 0 wherever stiffness_disorder is set.
@@ -115,7 +124,10 @@ class Springs:
                     f"{name}[{b}] = {c[b]!r} (k = {network.k[b]!r}, l0 = {network.l0[b]!r}): "
                     "the stiffness overflows"
                 )
-        return cls(law, network.edges, network.n_nodes, c2, c4, network.rest_length.copy())
+        return cls(
+            law, network.edges, network.n_nodes, c2, c4, network.rest_length.copy(),
+            Bending.of(network),
+        )  # fmt: skip
 
     # -- one spring, as a function of its length l ------------------------------------------
 
@@ -147,8 +159,11 @@ class Springs:
         return x[self.edges[:, 1]] - x[self.edges[:, 0]]
 
     def energy(self, x: np.ndarray) -> float:
-        """Total energy ``E = sum_b e(|d_b|)``."""
-        return float(self.bond_energy(np.linalg.norm(self.bond_vectors(x), axis=1)).sum())
+        """Total energy ``E = sum_b e(|d_b|)`` (+ the bending energy, if any)."""
+        e = float(self.bond_energy(np.linalg.norm(self.bond_vectors(x), axis=1)).sum())
+        if self.bending is not None:
+            e += self.bending.energy(x)
+        return e
 
     def forces(self, x: np.ndarray) -> np.ndarray:
         """``(N, 2)`` node forces ``f = -dE/dx``; spring ``(i, j)`` pulls ``i`` by ``+t d / l``."""
@@ -158,6 +173,8 @@ class Springs:
         f = np.zeros((self.n_nodes, 2))
         np.add.at(f, self.edges[:, 0], pull)
         np.add.at(f, self.edges[:, 1], -pull)
+        if self.bending is not None:
+            f += self.bending.forces(x)
         return f
 
     def hessian(self, x: np.ndarray) -> sp.csr_matrix:
@@ -166,6 +183,7 @@ class Springs:
         Each spring adds the block :math:`K = g I + h\, d d^T` with :math:`g = e'/l` and
         :math:`h = (e'' - g)/l^2` at ``+`` on the ``(i,i)``, ``(j,j)`` and ``-`` on the
         ``(i,j)``, ``(j,i)`` positions. For ``lt = 0``, ``h = 2 c4`` exactly (no division).
+        Angles add :meth:`lmpnet.bending.Bending.hessian`.
         """
         d = self.bond_vectors(x)
         l = np.linalg.norm(d, axis=1)
@@ -183,7 +201,10 @@ class Springs:
         rows = np.repeat(dof, 4, axis=1).ravel()
         cols = np.tile(dof, (1, 4)).ravel()
         n = 2 * self.n_nodes
-        return sp.csr_matrix((full.ravel(), (rows, cols)), shape=(n, n))
+        h = sp.csr_matrix((full.ravel(), (rows, cols)), shape=(n, n))
+        if self.bending is not None:
+            h = h + self.bending.hessian(x)
+        return h
 
     def laplacian(self, weights: np.ndarray | None = None) -> sp.csr_matrix:
         """``(N, N)`` graph Laplacian with edge weights (``c2`` by default).
@@ -201,7 +222,8 @@ class Springs:
         r"""Gershgorin bound ``lambda = 2 max_i sum_{b at i} kappa_b`` on the Hessian's largest
         eigenvalue at ``x``, with ``kappa_b = max(|e''|, |t / l|)`` (``t / l -> c2`` at
         ``l = 0``): each spring puts a block of norm ``<= kappa_b`` on the diagonal and one off
-        it in the rows of both its nodes.
+        it in the rows of both its nodes. Angles add their absolute row sums
+        (:meth:`lmpnet.bending.Bending.row_bound`), dof by dof.
         """
         l = np.linalg.norm(self.bond_vectors(x), axis=1)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -210,7 +232,10 @@ class Springs:
         row = np.zeros(self.n_nodes)
         np.add.at(row, self.edges[:, 0], kappa)
         np.add.at(row, self.edges[:, 1], kappa)
-        return float(2.0 * row.max())
+        if self.bending is None:
+            return float(2.0 * row.max())
+        dof = np.repeat(2.0 * row, 2) + self.bending.row_bound(x)
+        return float(dof.max())
 
     def convexity(self, interior: np.ndarray) -> float:
         r"""Strong-convexity modulus ``mu`` of the energy in the ``interior`` coordinates, or NaN.
@@ -222,9 +247,10 @@ class Springs:
 
         .. math:: \|x - x^*\|_2 \le \|F\|_2 / \mu
 
-        a rigorous bound on the distance to the exact minimum. NaN when some ``lt != 0``.
+        a rigorous bound on the distance to the exact minimum. NaN when some ``lt != 0`` or
+        with bending (the angle energy is not convex: no such bound is derived here).
         """
-        if np.any(self.lt != 0):
+        if np.any(self.lt != 0) or self.bending is not None:
             return float("nan")
         from scipy.sparse.linalg import eigsh
 

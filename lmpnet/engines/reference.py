@@ -17,13 +17,16 @@ which :class:`~lmpnet.network.Network` guarantees), so one sparse LU factorizati
 solves give the minimum to round-off. This ``(M, M)`` solve is half the size of the equivalent
 ``(2M, 2M)`` Hessian solve (for this case ``springs.hessian`` is ``kron(L, I_2)``).
 
-**Newton's method** (quartic law, or any ``lt != 0``). With ``f`` the interior force vector
-(``-dE/dx``, dofs ``x0, y0, x1, ...``) and ``H`` the interior block of ``springs.hessian``,
-each step solves :math:`H p = f` and backtracks ``x <- x + a p`` (``a = 1, 1/2, ...``) until
-the Armijo condition :math:`E(x + a p) \le E(x) - c_1 a\, f \cdot p` holds. Near the minimum the
-energy decrease (``~ |f|^2 / H``) falls below the round-off of ``E`` itself, so a step whose
-energy change is within round-off is accepted if it lowers ``|f|`` instead. When all ``lt = 0``
-the start is the harmonic exact solution (within a few Newton steps of the quartic minimum);
+**Newton's method** (quartic law, any ``lt != 0``, or bending: angles make the energy
+non-quadratic, and their Hessian, :meth:`lmpnet.bending.Bending.hessian`, is part of ``H``).
+With ``f`` the interior force vector (``-dE/dx``, dofs ``x0, y0, x1, ...``) and ``H`` the
+interior block of ``springs.hessian``, each step solves :math:`H p = f` and backtracks
+``x <- x + a p`` (``a = 1, 1/2, ...``) until the Armijo condition
+:math:`E(x + a p) \le E(x) - c_1 a\, f \cdot p` holds. Near the minimum the energy decrease
+(``~ |f|^2 / H``) falls below the round-off of ``E`` itself, so a step whose energy change is
+within round-off is accepted if it lowers ``|f|`` instead. When all ``lt = 0``
+the start is the harmonic exact solution of the springs alone (within a few Newton steps of
+the quartic minimum; with bending it is only a start);
 otherwise it is ``start``. For ``lt != 0`` the Hessian can be indefinite (compressed springs
 have negative ``e'/l``), and an indefinite Newton step, even a descent one, can head for a
 saddle (measured on class II, ``lt = 0.5``: a descent-only test took 53 steps to a stationary
@@ -231,7 +234,7 @@ def relax(
         options.update(method="none", start="given positions")
         stop = "no interior node: nothing to relax"
         return _out(springs, x, 0, 0, stop, seconds, options)
-    if zero_rest and springs.law == "harmonic":
+    if zero_rest and springs.law == "harmonic" and springs.bending is None:
         options.update(method="exact sparse solve", start="given positions")
         x = harmonic_solution(springs, interior, x, seconds)
         return _out(springs, x, 1, 1, "exact sparse solve", seconds, options)

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from lmpnet.bending import Bending
 from lmpnet.errors import ParameterError
 from lmpnet.network import Network
 from lmpnet.springs import Springs
@@ -57,7 +58,10 @@ class BondTypes:
         """The springs LAMMPS actually simulates: each edge with its type's coefficients."""
         t = self.of_edge - 1
         law = "quartic" if np.any(self.c4) else "harmonic"
-        return Springs(law, network.edges, network.n_nodes, self.c2[t], self.c4[t], self.lt[t])
+        return Springs(
+            law, network.edges, network.n_nodes, self.c2[t], self.c4[t], self.lt[t],
+            Bending.of(network),
+        )  # fmt: skip
 
     def coefficients(self) -> np.ndarray:
         """``(T, n)`` the ``bond_coeff`` values of each type (harmonic and class2)."""
