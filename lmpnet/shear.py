@@ -16,9 +16,16 @@ LAMMPS's own virial pressure ``P`` (``compute pressure NULL virial``) relates to
 
 .. math:: \sigma = -P \, L_x L_y / A
 
-(:func:`lammps_stress`). The paper's length-weighted average treats each spring as a bar of unit
+(:func:`lammps_stress`). Angles (bending, :mod:`lmpnet.bending`) add their virial: with
+``a = x_i - x_c``, ``b = x_j - x_c`` and ``f_i``, ``f_j`` the angle's forces on its end nodes,
+
+.. math:: \sigma_\text{bend} = -\frac{1}{A} \sum_\text{angles} (a \otimes f_i + b \otimes f_j)
+
+(:meth:`lmpnet.bending.Bending.virial`, at the state's positions), which LAMMPS's virial
+pressure includes too. The paper's length-weighted average treats each spring as a bar of unit
 cross-section carrying the axial stress ``t_b``, averaged over the bars' volume ``sum_b l_b``:
-``sigma_lw = sum_b l_b t_b n_b n_b^T / sum_b l_b = (A / sum_b l_b) sigma``.
+``sigma_lw = sum_b l_b t_b n_b n_b^T / sum_b l_b = (A / sum_b l_b) sigma`` (with bending,
+the angles' virial is scaled the same way: there is no bar picture for it).
 
 The shear modulus is the central difference ``mu = (sigma_xy(+g) - sigma_xy(-g)) / (2 g)``
 (:func:`shear_modulus`). For the harmonic law with zero rest length the sheared equilibria are
@@ -40,6 +47,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lmpnet.bending import Bending
 from lmpnet.errors import ParameterError
 from lmpnet.network import Network
 from lmpnet.relaxation import Relaxed, relax
@@ -94,13 +102,17 @@ def stress(state: Relaxed, average: str = "virial") -> np.ndarray:
     """``(2, 2)`` stress tensor of ``state`` (tension positive), see the module docstring.
 
     Args:
-        state: a relaxed or sheared state (uses its ``bond_vectors`` and ``bond_forces``).
+        state: a relaxed or sheared state (uses its ``bond_vectors`` and ``bond_forces``, and,
+            with bending, the angle forces of :mod:`lmpnet.bending` at its ``positions``).
         average: ``"virial"`` (over the cell area ``A``) or ``"length_weighted"``.
     """
     if average not in AVERAGES:
         raise ParameterError(f"average = {average!r}; expected one of {', '.join(AVERAGES)}")
     r = state.bond_vectors
     sigma = np.einsum("b,bi,bj->ij", _tension_over_length(state), r, r)
+    bending = Bending.of(state.network)
+    if bending is not None:
+        sigma = sigma - bending.virial(state.positions)
     if average == "virial":
         return sigma / state.network.area
     return sigma / state.bond_lengths.sum()
@@ -126,10 +138,11 @@ def _stress_error(state: Relaxed) -> float:
       it matters where the first order vanishes, as in an affinely sheared harmonic network);
     - the round-off of the stress sum, ``E eps sum_b |t_b r_x r_y / l_b| / A``.
 
-    NaN if any rest length is non-zero (the relaxed energy is then not strongly convex).
+    NaN if any rest length is non-zero or with bending (the relaxed energy is then not
+    strongly convex, and no bound on the positions' error is derived).
     """
     springs, network = state.springs, state.network
-    if np.any(springs.lt != 0):
+    if np.any(springs.lt != 0) or springs.bending is not None:
         return float("nan")
     r = state.bond_vectors
     g = springs.c2 + springs.c4 * state.bond_lengths**2
@@ -160,8 +173,8 @@ class ShearModulus:
             bounds (``_stress_error``: each state's
             :attr:`~lmpnet.relaxation.Relaxed.error_bound` propagated to first order, plus the
             second order of the ``c2`` part and the round-off of the stress sum) over ``2 g``.
-            NaN if ``lt != 0``. For the harmonic law the round-off term dominates (the sheared
-            states are affine equilibria, so the first order vanishes).
+            NaN if ``lt != 0`` or with bending. For the harmonic law the round-off term
+            dominates (the sheared states are affine equilibria, so the first order vanishes).
     """
 
     mu: float

@@ -24,18 +24,17 @@ interior block of ``springs.hessian``, each step solves :math:`H p = f` and back
 ``x <- x + a p`` (``a = 1, 1/2, ...``) until the Armijo condition
 :math:`E(x + a p) \le E(x) - c_1 a\, f \cdot p` holds. Near the minimum the energy decrease
 (``~ |f|^2 / H``) falls below the round-off of ``E`` itself, so a step whose energy change is
-within round-off is accepted if it lowers ``|f|`` instead. When all ``lt = 0``
-the start is the harmonic exact solution of the springs alone (within a few Newton steps of
-the quartic minimum; with bending it is only a start);
-otherwise it is ``start``. For ``lt != 0`` the Hessian can be indefinite (compressed springs
-have negative ``e'/l``), and an indefinite Newton step, even a descent one, can head for a
-saddle (measured on class II, ``lt = 0.5``: a descent-only test took 53 steps to a stationary
-point of higher energy than the 6 steps below). So whenever ``H`` is not positive definite
-(read off its LU factor, see :func:`_direction`) the step is recomputed with
-:math:`H + \tau I`, ``tau`` growing tenfold from ``1e-3 max|diag H|`` (Nocedal & Wright,
-Alg. 3.3). NOTE: every step goes downhill, but the end point is only certified stationary
-(force norm), not a minimum. Strongly non-convex cases (class IV, ``lt = 0.5``) take ~100
-steps, most of them shifted.
+within round-off is accepted if it lowers ``|f|`` instead. When all ``lt = 0`` and there are
+no angles the start is the harmonic exact solution (within a few Newton steps of the quartic
+minimum); otherwise it is ``start``. For ``lt != 0`` the Hessian can be indefinite
+(compressed springs have negative ``e'/l``; angles add indefinite blocks), and an indefinite
+Newton step, even a descent one, can head for a saddle (measured on class II, ``lt = 0.5``: a
+descent-only test took 53 steps to a stationary point of higher energy than the 6 steps
+below). So whenever ``H`` is not positive definite (read off its LU factor, see
+:func:`_direction`) the step is recomputed with :math:`H + \tau I`, ``tau`` growing tenfold
+from ``1e-3 max|diag H|`` (Nocedal & Wright, Alg. 3.3). NOTE: every step goes downhill, but
+the end point is only certified stationary (force norm), not a minimum. Strongly non-convex
+cases (class IV, ``lt = 0.5``) take ~100 steps, most of them shifted.
 
 Newton stops when ``|f|_2 <= ftol``, when no step size lowers the energy or the force any more
 (the round-off floor), or after ``max_iterations`` steps; ``stop_reason`` says which.
@@ -239,10 +238,15 @@ def relax(
         x = harmonic_solution(springs, interior, x, seconds)
         return _out(springs, x, 1, 1, "exact sparse solve", seconds, options)
     evals = 0
-    if zero_rest:
+    # With bending the springs' harmonic solution is no start: it ignores the angles (measured:
+    # from it, a sheared class I network at kb = 1 took 100 shifted steps and did not converge).
+    harmonic_start = zero_rest and springs.bending is None
+    if harmonic_start:
         x = harmonic_solution(springs, interior, x, seconds)
         evals = 1
-    options.update(method="newton", start="harmonic solution" if zero_rest else "given positions")
+    options.update(
+        method="newton", start="harmonic solution" if harmonic_start else "given positions"
+    )
     x, _, iterations, n, stop = _newton(springs, interior, x, ftol, max_iterations, seconds)
     return _out(springs, x, iterations, evals + n, stop, seconds, options)
 

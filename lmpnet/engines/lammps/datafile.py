@@ -6,6 +6,14 @@ Layout (``atom_style bond``, 2D, full ``%.17g`` precision)::
     Bonds               bond-ID bond-type atom1 atom2           (edge b -> bond b+1)
     Bond Coeffs # STYLE type coefficients...                    (harmonic and class2 only)
 
+With angles (bending, :mod:`lmpnet.bending`), and only then, the file is ``atom_style angle``
+(same Atoms columns) and adds::
+
+    Angle Coeffs # harmonic   type K theta0_degrees                  (K = kb/2)
+    Angles                    angle-ID angle-type atom1 atom2 atom3  (angle a -> a+1; atom2 = c)
+
+with one angle type per distinct ``(K, theta0)`` (:func:`angle_types`), numbered by first use.
+
 Atom type 1 is an interior node, type 2 a held (boundary) node. Bond types are the distinct
 coefficient rows of :meth:`lmpnet.springs.Springs.lammps_coefficients`, or, with
 ``stiffness_bins``, log-spaced bins of the stiffness (see :func:`bond_types`). Types are numbered
@@ -26,7 +34,7 @@ from lmpnet.errors import ParameterError
 from lmpnet.network import Network
 from lmpnet.springs import Springs
 
-__all__ = ["BondTypes", "bond_types", "read_data", "write_data"]
+__all__ = ["BondTypes", "angle_types", "bond_types", "read_data", "write_data"]
 
 INTERIOR_TYPE, HELD_TYPE = 1, 2
 
@@ -124,6 +132,16 @@ def bond_types(springs: Springs, style: str, stiffness_bins: int | None = None) 
     )
 
 
+def angle_types(bending: Bending) -> tuple[np.ndarray, np.ndarray]:
+    """``of_angle (A,)`` 1-based angle types and ``coeffs (T, 2)`` (``angle_coeff`` values of
+    :meth:`lmpnet.bending.Bending.lammps_coefficients`): one type per distinct row, exact,
+    numbered in the order the angles first use them."""
+    values = bending.lammps_coefficients()
+    rows, of_angle = np.unique(values, axis=0, return_inverse=True)
+    of_angle, order = _first_use(of_angle.ravel(), len(rows))
+    return of_angle + 1, rows[order]
+
+
 def _first_use(of_edge: np.ndarray, n_types: int) -> tuple[np.ndarray, np.ndarray]:
     """Renumber types ``(E,)`` by the first edge that uses each; return it and ``order``.
 
@@ -160,22 +178,29 @@ def write_data(
     The box is the bounding box of ``positions`` padded by one length unit; the input deck uses
     shrink-wrapped ``s s p`` boundaries, so LAMMPS resets it and no atom can leave it.
     ``Bond Coeffs`` are written for the harmonic and class2 styles (``bond_style`` must then come
-    before ``read_data`` in the deck); table coefficients go in the deck.
+    before ``read_data`` in the deck); table coefficients go in the deck. A network with angles
+    adds ``Angle Coeffs`` and ``Angles`` (module docstring; ``angle_style harmonic`` before
+    ``read_data``); without angles the file is exactly the ``atom_style bond`` one.
     """
     path = Path(path)
+    bending = Bending.of(network)
     x = network.check_positions(positions)
     n, e = network.n_nodes, network.n_edges
     lo, hi = x.min(axis=0) - 1.0, x.max(axis=0) + 1.0
     atom_type = np.where(network.boundary, HELD_TYPE, INTERIOR_TYPE)
     ids = np.arange(1, n + 1)
     atoms = np.column_stack([ids, np.ones(n, dtype=np.int64), atom_type]).astype(np.int64)
+    if bending is not None:
+        of_angle, angle_coeffs = angle_types(bending)
     header = [
         f"# {title} (lmpnet: kind {network.kind}, seed {network.seed})",
         "",
         f"{n} atoms",
         f"{e} bonds",
+        *([] if bending is None else [f"{bending.n_angles} angles"]),
         "2 atom types",
         f"{types.n_types} bond types",
+        *([] if bending is None else [f"{len(angle_coeffs)} angle types"]),
         "",
         f"{lo[0]:.17g} {hi[0]:.17g} xlo xhi",
         f"{lo[1]:.17g} {hi[1]:.17g} ylo yhi",
@@ -194,12 +219,21 @@ def write_data(
             table = np.column_stack([np.arange(1, types.n_types + 1), coeffs])
             out.write(f"\nBond Coeffs # {types.style}\n\n")
             out.write(_rows(table, ["%d"] + ["%.17g"] * coeffs.shape[1]))
-        out.write("\nAtoms # bond\n\n")
+        if bending is not None:
+            table = np.column_stack([np.arange(1, len(angle_coeffs) + 1), angle_coeffs])
+            out.write("\nAngle Coeffs # harmonic\n\n")
+            out.write(_rows(table, ["%d", "%.17g", "%.17g"]))
+        out.write(f"\nAtoms # {'bond' if bending is None else 'angle'}\n\n")
         atom_rows = np.column_stack([atoms.astype(float), x, np.zeros(n)])
         out.write(_rows(atom_rows, ["%d", "%d", "%d", "%.17g", "%.17g", "%.17g"]))
         out.write("\nBonds\n\n")
         bonds = np.column_stack([np.arange(1, e + 1), types.of_edge, network.edges + 1])
         out.write(_rows(bonds, ["%d"] * 4))
+        if bending is not None:
+            ids = np.arange(1, bending.n_angles + 1)
+            angles = np.column_stack([ids, of_angle, bending.angles + 1])
+            out.write("\nAngles\n\n")
+            out.write(_rows(angles, ["%d"] * 5))
     return path
 
 
@@ -207,7 +241,9 @@ def read_data(path: str | Path) -> dict:
     """Read a data file written by :func:`write_data` back into arrays.
 
     Returns a dict with ``positions (N, 2)``, ``boundary (N,)``, ``edges (E, 2)`` (0-based, in
-    bond-ID order), ``bond_type (E,)`` and ``bond_coeffs (T, n)`` (empty for table styles).
+    bond-ID order), ``bond_type (E,)`` and ``bond_coeffs (T, n)`` (empty for table styles);
+    with angles also ``angles (A, 3)`` (0-based ``i, c, j``, in angle-ID order), ``angle_type
+    (A,)`` and ``angle_coeffs (T, 2)`` (``K, theta0`` in degrees).
     """
     sections: dict[str, list[str]] = {}
     current = None
@@ -216,7 +252,7 @@ def read_data(path: str | Path) -> dict:
             line = raw.split("#", 1)[0].strip()
             if not line:
                 continue
-            if line in ("Masses", "Atoms", "Bonds", "Bond Coeffs"):
+            if line in ("Masses", "Atoms", "Bonds", "Bond Coeffs", "Angles", "Angle Coeffs"):
                 current = line
                 sections[current] = []
             elif current is not None:
@@ -229,10 +265,17 @@ def read_data(path: str | Path) -> dict:
     if "Bond Coeffs" in sections:  # table styles keep their coefficients in the deck
         coeffs = np.loadtxt(sections["Bond Coeffs"], ndmin=2)
         coeffs = coeffs[np.argsort(coeffs[:, 0])][:, 1:]
-    return {
+    out = {
         "positions": atoms[:, 3:5],
         "boundary": atoms[:, 2].astype(int) == HELD_TYPE,
         "edges": bonds[:, 2:4] - 1,
         "bond_type": bonds[:, 1],
         "bond_coeffs": coeffs,
     }
+    if "Angles" in sections:
+        angles = np.loadtxt(sections["Angles"], dtype=np.int64, ndmin=2)
+        angles = angles[np.argsort(angles[:, 0])]
+        angle_coeffs = np.loadtxt(sections["Angle Coeffs"], ndmin=2)
+        angle_coeffs = angle_coeffs[np.argsort(angle_coeffs[:, 0])][:, 1:]
+        out.update(angles=angles[:, 2:5] - 1, angle_type=angles[:, 1], angle_coeffs=angle_coeffs)
+    return out

@@ -26,6 +26,7 @@ _TOKEN = re.compile(r"^[A-Za-z0-9_.\-]+$")
 
 COMMANDS = frozenset({
     "variable", "units", "dimension", "boundary", "atom_style", "atom_modify", "bond_style",
+    "angle_style",
     "read_data", "bond_coeff", "neighbor", "neigh_modify", "comm_modify", "group", "fix",
     "thermo_style", "thermo_modify", "thermo", "timestep", "timer", "min_style", "min_modify",
     "minimize", "compute", "run", "write_dump", "uncompute",
@@ -62,10 +63,16 @@ def template_folder():
     """Where the templates are: the installed package ``lmpnet.templates``, or, when lmpnet is
     imported from a source checkout (the repository on ``sys.path``, e.g. ``python -c`` in its
     root), the repository's own ``templates/`` folder, which the wheel ships as that package."""
+    # The checkout that lmpnet itself is imported from comes first: an editable install maps
+    # lmpnet.templates to *its* checkout, which is another one when a second worktree is put
+    # first on sys.path (that worktree's Python would then run the other's templates).
+    checkout = Path(__file__).resolve().parents[3]
+    if (checkout / "pyproject.toml").is_file() and (checkout / "templates" / "setup.lmp").is_file():
+        return checkout / "templates"
     try:
         return resources.files("lmpnet.templates")
     except ModuleNotFoundError:
-        return Path(__file__).resolve().parents[3] / "templates"
+        return checkout / "templates"
 
 
 def render(block: str, **values) -> str:

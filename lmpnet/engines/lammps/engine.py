@@ -231,6 +231,12 @@ def write_relax_deck(
     ``table_max`` and ``table_error`` (per-bond energy error bound, tables only).
     """
     folder = Path(folder)
+    if (springs.bending is None) != (network.n_angles == 0):
+        raise ParameterError(
+            f"the network has {network.n_angles} angle(s) but the springs carry "
+            f"{0 if springs.bending is None else springs.bending.n_angles}: build them with "
+            "Springs.of(network, law)"
+        )
     folder.mkdir(parents=True, exist_ok=True)
     style = options.style_for(springs.law)
     lengths = np.linalg.norm(springs.bond_vectors(start), axis=1)
@@ -241,9 +247,13 @@ def write_relax_deck(
     deck = Deck().add(
         "setup", version=lmpnet.__version__, kind=network.kind, seed=str(network.seed),
         n_nodes=network.n_nodes, n_edges=network.n_edges, n_types=types.n_types,
-        law=springs.law, deck=DECK_FILE, data_file=DATA_FILE,
+        law=springs.law, deck=DECK_FILE,
+        atom_style="bond" if springs.bending is None else "angle",
         bond_style=("table", "spline", options.table_points) if style == "table" else style,
     )  # fmt: skip
+    if springs.bending is not None:  # only then: a network without angles pays nothing
+        deck.add("angle_style", angle_style="harmonic")
+    deck.add("read_data", data_file=DATA_FILE)
     if style == "table":
         short = lengths == 0
         if short.any():
