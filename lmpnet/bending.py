@@ -67,6 +67,9 @@ __all__ = ["PAIRS", "Bending", "angle_energy", "angles_at", "choose_angles"]
 PAIRS = ("consecutive", "straight")
 """Which pairs of arms at a node get an angle (see :func:`choose_angles`)."""
 
+LAMMPS_SIN_CLAMP = 0.001
+"""``SMALL`` of LAMMPS's angle_harmonic.cpp: it divides by ``max(sin(theta), 0.001)``."""
+
 DEFAULT_MAX_DEVIATION = np.pi / 6
 """``"straight"`` pairs: initial angle within 30 degrees of pi by default."""
 
@@ -318,6 +321,13 @@ class Bending:
         return out
 
     # -- LAMMPS conventions: converted here and nowhere else --------------------------------
+
+    def lammps_clamped(self, x: np.ndarray) -> np.ndarray:
+        """``(A,)`` bool: angles whose LAMMPS force is too small at ``x``, by the factor
+        ``sin(theta) / 0.001`` (``sin(theta) < 0.001`` and ``theta != theta0``; measured,
+        LAMMPS-NOTES-bending.md)."""
+        theta = self.theta(x)
+        return (np.sin(theta) < LAMMPS_SIN_CLAMP) & (theta != self.theta0)
 
     def lammps_coefficients(self) -> np.ndarray:
         """``(A, 2)`` ``angle_style harmonic`` coefficients ``(K, theta0_deg) = (kb / 2,

@@ -245,13 +245,15 @@ class Network:
 
         New ``positions`` or ``edges`` without an explicit ``l0`` recompute ``l0`` from the
         (new) positions, and new ``positions`` or ``angles`` without an explicit ``theta0``
-        recompute ``theta0``; use :meth:`keep_edges` to drop edges with their per-edge values
-        (and the angles that lose an arm).
+        recompute ``theta0``; ``angles=None`` removes the bending. Use :meth:`keep_edges` to
+        drop edges with their per-edge values (and the angles that lose an arm).
         """
         if ("positions" in changes or "edges" in changes) and "l0" not in changes:
             changes["l0"] = None
         if ("positions" in changes or "angles" in changes) and "theta0" not in changes:
             changes["theta0"] = None
+        if "angles" in changes and changes["angles"] is None:  # no bending: its arrays go too
+            changes.update(bending_k=1.0, theta0=None)
         return dataclasses.replace(self, **changes)
 
     def with_bending(

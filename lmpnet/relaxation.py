@@ -395,6 +395,17 @@ def _diagnosis(result: Relaxed) -> str:
         )
     elif result.force_norm <= 3 * floor:
         notes.append(f"the residual reached is at the estimated round-off floor ({floor:.2g})")
+    bending = result.springs.bending
+    if result.engine == "lammps" and bending is not None:
+        clamped = bending.lammps_clamped(result.positions)
+        if clamped.any():
+            a = int(np.flatnonzero(clamped)[0])
+            notes.append(
+                f"{int(clamped.sum())} angle(s) (e.g. angle {a}, {bending.angles[a].tolist()}) "
+                "are within 1e-3 rad of straight, where LAMMPS's angle_style harmonic divides by "
+                "max(sin(theta), 0.001): its forces there are too small, and its minimum is not "
+                "lmpnet's; engine='reference' has the exact forces"
+            )
     attempts = result.options.get("attempts", ())
     if result.engine == "lammps" and len(attempts) > 1 and result.ftol >= floor:
         styles = ", ".join(a["min_style"] for a in attempts)
