@@ -215,3 +215,29 @@ def test_mdanalysis_reads_the_data_file_with_its_bonds(networks, tmp_path, kind)
     assert np.all(np.abs(positions[:, :2].astype(float) - x) <= 2.0**-24 * np.abs(x) + tiny)
     expected = np.where(net.boundary, str(HELD_TYPE), str(INTERIOR_TYPE))
     np.testing.assert_array_equal(universe.atoms.types, expected)
+
+
+# -- angles (bending) ----------------------------------------------------------------------------
+
+
+def test_angles_round_trip_bit_exact_with_types_by_first_use(tmp_path):
+    net = lmpnet.make_network("II", seed=3, nx=8, ny=8)
+    kb = np.where(np.arange(net.with_bending(1.0).n_angles) % 3 == 0, 0.25, 1.0 / 3.0)
+    net = net.with_bending(kb)
+    _, back = _roundtrip(tmp_path, net, "quartic", "class2", _awkward_positions(net))
+    np.testing.assert_array_equal(back["angles"], net.angles)
+    coeffs = back["angle_coeffs"][back["angle_type"] - 1]
+    np.testing.assert_array_equal(coeffs[:, 0], 0.5 * net.bending_k)  # K = kb / 2
+    np.testing.assert_array_equal(coeffs[:, 1], np.degrees(net.theta0))  # theta0 in degrees
+    first = np.unique(back["angle_type"], return_index=True)[1]
+    np.testing.assert_array_equal(np.sort(first), first)  # numbered by first use
+    data = (tmp_path / "network.data").read_text()
+    assert "Atoms # angle" in data and f"{net.n_angles} angles" in data
+    assert f"{len(back['angle_coeffs'])} angle types" in data
+
+
+def test_a_network_without_angles_writes_no_angle_text(networks, tmp_path):
+    net = networks["I"]
+    _roundtrip(tmp_path, net, "harmonic", "harmonic")
+    data = (tmp_path / "network.data").read_text()
+    assert "ngle" not in data and "Atoms # bond" in data

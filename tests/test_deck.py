@@ -194,3 +194,21 @@ def test_templates_are_found_from_a_source_checkout(tmp_path):
     lines = done.stdout.splitlines()
     assert lines[0].startswith(str(root))  # the source tree was imported
     assert Path(lines[1]).name == "templates"
+
+
+def test_angle_commands_only_with_angles(tmp_path):
+    net = lmpnet.make_network("I", seed=3, nx=8, ny=8)
+    lmpnet.relax(net, "harmonic", workdir=tmp_path / "plain")
+    plain = (tmp_path / "plain" / "relax.lmp").read_text()
+    assert "angle" not in plain and "atom_style      bond" in plain
+    bent = net.with_bending(0.1)
+    lmpnet.relax(bent, "harmonic", workdir=tmp_path / "bent")
+    text = (tmp_path / "bent" / "relax.lmp").read_text()
+    commands = [words[0] for words in (line.split() for line in _command_lines(text))]
+    assert "atom_style      angle" in text and "angle_style     harmonic" in text
+    assert commands.index("angle_style") < commands.index("read_data")
+    assert commands.count("angle_style") == 1 and "angle_coeff" not in commands
+    # Everything else is the plain deck, line for line.
+    other = [line for line in text.splitlines() if "angle" not in line and "Bending" not in line
+             and "sin(theta)" not in line]  # fmt: skip
+    assert other == [line for line in plain.splitlines() if "atom_style" not in line]

@@ -215,3 +215,103 @@ def test_per_bond_output_only_when_asked(networks, tmp_path):
     np.testing.assert_allclose(
         lean.bond_forces, full.bond_forces, rtol=0, atol=1e-12 * np.abs(full.bond_forces).max()
     )
+
+
+# -- bending (angle_style harmonic) --------------------------------------------------------------
+# Round-off tolerances: the energy is a sum of positive terms, so both sums err by at most
+# 64 eps |E| (the reference engine's ROUNDOFF); the force vectors by the round-off floor that
+# lmpnet.relaxation.force_floor estimates (springs and angles: stiffness times coordinate
+# magnitude times eps). Relaxed positions: near the minimum x* (positive definite interior
+# Hessian, smallest eigenvalue lambda_min, from eigsh at Newton's minimum) the linearization
+# gives |x - x*| <= |F(x)| / lambda_min; the two results lie within the sum for both, each
+# force norm padded by its round-off floor.
+
+BENDING_EPS = 64 * np.finfo(float).eps
+
+
+def _bent(kind="II", pairs="consecutive", n=12, kb=0.37, **kw):
+    return lmpnet.make_network(kind, seed=2, nx=n, ny=n).with_bending(kb, pairs, **kw)
+
+
+@pytest.mark.parametrize("pairs", ["consecutive", "straight"])
+@pytest.mark.parametrize("law", LAWS)
+def test_bending_energy_and_forces_match_reference(pairs, law):
+    from lmpnet.relaxation import force_floor
+
+    net = _bent(pairs=pairs)
+    rng = np.random.default_rng(3)
+    x = net.positions + 0.02 * rng.standard_normal(net.positions.shape)
+    x[net.boundary] = net.positions[net.boundary]
+    springs = Springs.of(net, law)
+    # Precondition: no angle in LAMMPS's clamp zone (tested on its own below). Seeds 0, 1, 2
+    # and 5 put 1-2 of the 305 straight pairs there: fibres come near straight easily.
+    assert not springs.bending.lammps_clamped(x).any()
+    out = evaluate(net, springs, x)
+    energy = springs.energy(x)
+    assert abs(out["energy"] - energy) <= BENDING_EPS * energy
+    forces = springs.forces(x)
+    forces[net.boundary] = 0.0
+    # LAMMPS's own round-off grows near straight: it takes sin(theta) = sqrt(1 - c^2) from the
+    # cosine c (absolute error ~eps), a relative error ~eps / sin^2(theta) on 1/sin(theta) and so
+    # on the angle's forces (bending.py's atan2 has none of it). Measured on the straight pairs
+    # here (sin(theta) >= 2.6e-3): 1e-12, 10x springs.py's floor.
+    f_i, f_j = springs.bending.arm_forces(x)
+    size = np.linalg.norm(f_i, axis=1) + np.linalg.norm(f_j, axis=1)
+    amplified = 4 * np.finfo(float).eps * size / np.sin(springs.bending.theta(x)) ** 2
+    bound = force_floor(springs, net, x) + np.sqrt(3 * np.sum(amplified**2))
+    assert np.linalg.norm(out["forces"] - forces) <= bound
+    assert np.abs(forces).max() > 0.1  # the forces compared are not all negligible
+
+
+@pytest.mark.parametrize("delta", [1e-4, 5e-4, 9e-4, 2e-3, 1e-1])
+def test_lammps_angle_forces_are_clamped_near_straight(delta):
+    """Measured LAMMPS behaviour (LAMMPS-NOTES-bending.md): angle_style harmonic divides by
+    max(sin(theta), 0.001), so within 1e-3 rad of straight its forces are too small by
+    sin(theta) / 0.001. If this test fails, LAMMPS changed: revisit the notes and the clamp
+    diagnosis in lmpnet.relaxation."""
+    pos = np.array([[0.0, 0.0], [-1.0, 0.0], [np.cos(delta), np.sin(delta)]])
+    for theta0 in (np.pi, np.pi - 0.2):
+        net = lmpnet.Network(
+            pos, np.array([[0, 1], [0, 2]]), np.array([False, True, True]),
+            k=1e-30, angles=[[1, 0, 2]], bending_k=1.0, theta0=[theta0],
+        )  # fmt: skip
+        springs = Springs.of(net, "harmonic")
+        exact = springs.bending.forces(pos)[0]
+        got = evaluate(net, springs, pos)["forces"][0]
+        factor = min(1.0, np.sin(delta) / 1e-3)
+        # acos(c) near pi loses digits: theta carries ~eps / delta absolute error.
+        tol = 1e-6 if delta < 1e-3 else 1e-9
+        np.testing.assert_allclose(got, factor * exact, rtol=tol, atol=0)
+        assert springs.bending.lammps_clamped(pos)[0] == (factor < 1)
+
+
+@pytest.mark.parametrize("law", LAWS)
+def test_bending_relaxation_matches_newton_within_the_linearized_bound(law):
+    from scipy.sparse.linalg import eigsh
+
+    net = _bent(n=20, kb=0.1)
+    ref = lmpnet.relax(net, law, engine="reference", ftol=1e-11)
+    result = lmpnet.relax(net, law, engine="lammps", ftol=1e-10)
+    assert ref.options["method"] == "newton" and result.converged
+    assert np.isnan(result.error_bound)  # no strong convexity with bending: honestly unknown
+    springs = Springs.of(net, law)
+    dof = np.flatnonzero(np.repeat(net.interior, 2))
+    hessian = springs.hessian(ref.positions)[dof][:, dof].tocsc()
+    lam = eigsh(hessian, k=1, sigma=0.0, which="LM", return_eigenvectors=False)[0]
+    assert lam > 0
+    bound = (result.force_norm + result.force_floor + ref.force_norm + ref.force_floor) / lam
+    error = np.linalg.norm(result.positions - ref.positions)
+    assert error <= bound, f"{error:.3g} > bound {bound:.3g}"
+    # E(x) - E(x*) <= |F|^2 / (2 lambda) near the minimum, plus the energies' round-off.
+    assert result.energy - ref.energy <= (
+        result.force_norm**2 / (2 * lam) + BENDING_EPS * ref.energy
+    )
+
+
+def test_straight_fibres_at_rest_report_the_clamp():
+    # theta0 = pi: the relaxed fibres come within 1e-3 rad of straight, where LAMMPS's forces are
+    # too small; springs.py's residual stays above ftol and the reason is given.
+    net = _bent("I", "straight", n=20, kb=0.1, theta0=np.pi)
+    with pytest.warns(RuntimeWarning, match="within 1e-3 rad of straight"):
+        result = lmpnet.relax(net, "harmonic", engine="lammps", ftol=1e-10, strict=False)
+    assert not result.converged

@@ -120,3 +120,65 @@ def test_shear_errors(networks):
     relaxed = lmpnet.relax(networks["I"], engine="reference")
     with pytest.raises(lmpnet.ParameterError, match="needs a LAMMPS result"):
         lammps_stress(relaxed)
+
+
+# -- bending -------------------------------------------------------------------------------------
+
+
+def _bent(kb, n=16, kind="II"):
+    return lmpnet.make_network(kind, seed=3, nx=n, ny=n).with_bending(kb)
+
+
+def test_bending_stress_includes_the_angle_virial_as_lammps_does():
+    net = _bent(0.5)
+    sheared = shear(lmpnet.relax(net, "quartic"), 0.02)
+    sigma = stress(sheared)
+    scale = np.abs(sigma).max()
+    np.testing.assert_allclose(lammps_stress(sheared), sigma, rtol=0, atol=ROUNDOFF * scale)
+    assert abs(sigma[0, 1] - sigma[1, 0]) <= ROUNDOFF * scale
+    # Without the angles' virial the stress would not match: the test can tell.
+    from lmpnet.bending import Bending
+
+    angle_part = -Bending.of(net).virial(sheared.positions) / net.area
+    assert np.abs(angle_part).max() > 1e3 * ROUNDOFF * scale
+
+
+@pytest.mark.parametrize("law", LAWS)
+def test_bending_moduli_agree_within_the_linearized_bound(law):
+    """Each sheared state: |x_lammps - x_ref| <= delta = (|F_l| + |F_r| + floors) / lambda_min
+    (to first order near the minimum). The stress is the virial -(1/A) sum_n (x_n - x_c) f_n:
+    to first order it moves by (1/A) (|F_int| delta + |X - x_c|_2 |H|_2 delta), |H|_2 bounded
+    by Springs.hessian_bound; the moduli differ by the two states' sum over 2 gamma, plus the
+    round-off of the stress sums."""
+    from scipy.sparse.linalg import eigsh
+
+    from lmpnet.springs import Springs
+
+    net = _bent(0.1)
+    m_l = shear_modulus(net, law, "lammps", ftol=1e-10)
+    m_r = shear_modulus(net, law, "reference", ftol=1e-11)
+    assert np.isnan(m_l.error_bound) and np.isnan(m_r.error_bound)
+    springs = Springs.of(net, law)
+    dof = np.flatnonzero(np.repeat(net.interior, 2))
+    bound = 0.0
+    for s_l, s_r in zip(m_l.sheared, m_r.sheared, strict=True):
+        h = springs.hessian(s_r.positions)[dof][:, dof].tocsc()
+        lam = eigsh(h, k=1, sigma=0.0, which="LM", return_eigenvectors=False)[0]
+        delta = (s_l.force_norm + s_l.force_floor + s_r.force_norm + s_r.force_floor) / lam
+        centred = s_r.positions - s_r.positions.mean(axis=0)
+        reach = np.linalg.norm(centred)
+        bound += (s_l.force_norm + reach * springs.hessian_bound(s_r.positions)) * delta
+        bound += ROUNDOFF * np.abs(stress(s_r)).max() * net.area
+    bound /= net.area * 2 * m_l.gamma
+    assert abs(m_l.mu - m_r.mu) <= bound, f"{abs(m_l.mu - m_r.mu):.3g} > {bound:.3g}"
+
+
+def test_modulus_grows_with_bending_stiffness_and_kb_zero_is_the_plain_path():
+    base = lmpnet.make_network("I", seed=3, nx=12, ny=12)
+    plain = shear_modulus(base, "harmonic", "reference")
+    zero = shear_modulus(base.with_bending(0.0), "harmonic", "reference")
+    assert zero.mu == plain.mu and zero.error_bound == plain.error_bound  # the same code path
+    assert zero.relaxed.options["method"] == "exact sparse solve"
+    moduli = [shear_modulus(base.with_bending(kb), "harmonic", "reference").mu
+              for kb in (1e-3, 1e-2, 1e-1, 1.0)]  # fmt: skip
+    assert plain.mu < moduli[0] < moduli[1] < moduli[2] < moduli[3]
