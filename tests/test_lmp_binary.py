@@ -129,3 +129,52 @@ def test_mpiexec_two_ranks_agree_within_the_error_bounds(network, driven, tmp_pa
     expected = springs.bond_tension(network.lengths(x))
     scale = np.abs(expected).max()
     np.testing.assert_allclose(bonds["tensions"], expected, rtol=0, atol=1e-12 * scale)
+
+
+# -- bending: atom_style angle, angle_style harmonic ---------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def bent(tmp_path_factory):
+    """``(network, Relaxed, folder)`` of a class II network with bending, its files kept."""
+    net = lmpnet.make_network("II", seed=3, nx=20, ny=20).with_bending(0.1)
+    folder = tmp_path_factory.mktemp("bent")
+    return net, lmpnet.relax(net, "quartic", workdir=folder), folder
+
+
+def test_lmp_reproduces_a_bending_run_bit_for_bit(bent, tmp_path):
+    net, relaxed, folder = bent
+    assert "angle_style" in (folder / "relax.lmp").read_text()
+    copy = _copy_inputs(folder, tmp_path / "copy")
+    _run([*library.lmp_command(), "-in", "relax.lmp"], cwd=copy)
+    for name in OUTPUTS:
+        assert (copy / name).read_bytes() == (folder / name).read_bytes(), name
+    np.testing.assert_array_equal(
+        read_atoms(copy / "relax.atoms", net.n_nodes)["positions"], relaxed.positions
+    )
+
+
+@pytest.mark.mpi
+def test_mpiexec_two_ranks_keep_every_angle(bent, tmp_path):
+    """The ghost cutoff is set from the longest bond; an angle lives with its centre atom and
+    both its end atoms are one bond away, so the same cutoff covers it (LAMMPS would stop with
+    "Angle atoms missing" otherwise). Two ranks reach the same minimum within the linearized
+    bound (|F| / lambda_min for each, lambda_min of the interior Hessian there)."""
+    from scipy.sparse.linalg import eigsh
+
+    net, relaxed, folder = bent
+    copy = _copy_inputs(folder, tmp_path / "copy")
+    command = [*library.mpiexec_command(2), *library.lmp_command(), "-in", "relax.lmp"]
+    _run(command, cwd=copy)
+    log = (copy / "log.lammps").read_text()
+    assert "2 by 1 by 1 MPI processor grid" in log
+    assert f"{net.n_angles} angles" in log  # every angle read, none lost
+    x = read_atoms(copy / "relax.atoms", net.n_nodes)["positions"]
+    springs = Springs.of(net, "quartic")
+    force_norm = float(np.linalg.norm(springs.forces(x)[net.interior]))
+    assert force_norm <= relaxed.ftol
+    dof = np.flatnonzero(np.repeat(net.interior, 2))
+    h = springs.hessian(relaxed.positions)[dof][:, dof].tocsc()
+    lam = eigsh(h, k=1, sigma=0.0, which="LM", return_eigenvectors=False)[0]
+    bound = (force_norm + relaxed.force_norm + 2 * relaxed.force_floor) / lam
+    assert np.linalg.norm(x - relaxed.positions) <= bound
