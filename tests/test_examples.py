@@ -27,6 +27,7 @@ SCRIPTS = {
     "appendix_linear_vs_nonlinear": (".png", ".md", ".json"),
     "appendix_class4_laws": (".png", ".md", ".json"),
     "appendix_table": (".md",),
+    "bending_stiffness": (".png", ".md"),
 }
 
 
