@@ -26,7 +26,8 @@ A relaxed state (:func:`relaxed_to_record`), at a realization's top level or in 
     network/                   the initial network: positions (N, 2) f8, edges (E, 2) i8,
                                boundary (N,) bool, k, l0, rest_length (E,) f8,
                                stiffness_disorder (E,) bool, cell (4,) f8 = (xlo, ylo, xhi, yhi);
-                               with bending only: angles (A, 3) i8, bending_k, theta0 (A,) f8;
+                               angles (A, 3) i8, bending_k, theta0 (A,) f8 (A = 0 without
+                               bending; absent in records older than bending);
                                attrs kind, params (JSON), seed (JSON null if None), l_tri
     extras/                    engine diagnostics; LAMMPS: force_vectors (E, 2) f8,
                                lammps/pressure (2, 2) f8, attr lammps/box (JSON [Lx, Ly])
@@ -93,7 +94,8 @@ LONG_TEXT = 1024
 _NETWORK_ARRAYS = ("positions", "edges", "boundary", "k", "l0", "rest_length", "stiffness_disorder")
 _NETWORK_ATTRS = ("kind", "params", "seed", "l_tri")
 _NETWORK_ANGLES = ("angles", "bending_k", "theta0")
-"""Written only for a network with angles; a record without them is a network without."""
+"""Always written (empty without bending); a record without them (before lmpnet had bending)
+is a network without angles."""
 _RELAXED_ARRAYS = ("positions", "bond_vectors", "bond_lengths", "bond_forces")
 _RELAXED_NUMBERS = ("energy", "converged", "residual", "force_norm", "ftol", "iterations")
 _RELAXED_ATTRS = ("law", "engine", *_RELAXED_NUMBERS, "evaluations", "stop_reason", "gamma")
@@ -172,8 +174,7 @@ def network_to_record(network: Network) -> tuple[dict[str, Any], dict[str, Any]]
     """``(arrays, attrs)`` of a network: every field (``cell`` as a ``(4,)`` array)."""
     arrays = {name: getattr(network, name) for name in _NETWORK_ARRAYS}
     arrays["cell"] = np.array(network.cell, dtype=float)
-    if network.n_angles:
-        arrays.update({name: getattr(network, name) for name in _NETWORK_ANGLES})
+    arrays.update({name: getattr(network, name) for name in _NETWORK_ANGLES})
     attrs = {name: getattr(network, name) for name in _NETWORK_ATTRS}
     attrs["params"] = dict(network.params)
     return arrays, attrs

@@ -88,6 +88,11 @@ def assert_same_relaxed(got: Relaxed, want: Relaxed) -> None:
     if want.simulated is not None:
         for name in ("law", "c2", "c4", "lt", "n_nodes", "edges"):
             assert _same_value(getattr(got.simulated, name), getattr(want.simulated, name)), name
+        assert (got.simulated.bending is None) == (want.simulated.bending is None)
+        if want.simulated.bending is not None:  # the simulated springs keep the angles
+            for name in ("angles", "kb", "theta0"):
+                a, b = (getattr(s.simulated.bending, name) for s in (got, want))
+                assert _same_value(a, b), f"simulated.bending.{name}"
 
 
 # -- round trips ------------------------------------------------------------------------------
@@ -99,6 +104,11 @@ CASES = {
     ),
     "binned class II": lambda: lmpnet.relax(
         lmpnet.make_network("II", seed=2, nx=10, ny=10), "quartic", stiffness_bins=8
+    ),
+    "binned class II with bending": lambda: lmpnet.relax(
+        lmpnet.make_network("II", seed=2, nx=10, ny=10).with_bending(0.1),
+        "quartic",
+        stiffness_bins=8,
     ),
 }
 
