@@ -402,6 +402,8 @@ def _check_angles(n, edges, positions, angles, bending_k, theta0):
         raise NetworkError(f"angles.dtype = {angles.dtype}; expected an integer type")
     angles = angles.astype(np.int64)
     n_angles = len(angles)
+    if n_angles == 0 and bending_k is not None and np.ndim(bending_k) == 0 and theta0 is None:
+        return angles, np.empty(0), np.empty(0)  # no bending: nothing to check or pay for
     out = (angles < 0) | (angles >= n)
     if out.any():
         a = _first_bad(out.any(axis=1))
