@@ -3,6 +3,7 @@
 The public names are re-exported here; each is defined in the module of its concept.
 """
 
+from lmpnet.bending import Bending
 from lmpnet.engines.lammps.library import preload_mpi as _preload_mpi
 from lmpnet.errors import (
     ConvergenceError,
@@ -23,6 +24,7 @@ __version__ = "0.1.0"
 _preload_mpi()
 
 __all__ = [
+    "Bending",
     "ConvergenceError",
     "LammpsError",
     "LammpsNotAvailable",
