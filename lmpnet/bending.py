@@ -33,9 +33,12 @@ forces ``f = -k_b (theta - theta0) grad theta`` and Hessian
 ``k_b (grad theta)(grad theta)^T + k_b (theta - theta0) grad^2 theta``.
 
 NOTE: the unsigned angle has a kink where the arms are straight (``s = +-pi``) or coincide
-(``s = 0``): there, for ``theta0 != theta``, the energy is not differentiable (a cusp that the
-energy is a maximum of along the signed angle, so minimizers move away from it) and ``sigma``
-is taken as +1. For ``theta0 = pi`` (straight fibres) the energy is smooth at ``theta = pi``.
+(``s = 0``): there, unless ``theta0`` is that angle, the energy is not differentiable (a cusp,
+a local maximum along the signed angle) and ``sigma`` is taken as +1. So a fibre with a rest
+bend ``d0 = pi - theta0 > 0`` has two minima, bent either way:
+``e = kb/2 (|psi| - d0)^2`` in its signed deviation ``psi`` from straight (LAMMPS's energy too;
+measured: LAMMPS and Newton converged to different ones). For ``theta0 = pi`` (straight
+fibres) the energy is smooth at ``theta = pi``.
 
 **LAMMPS** (converted here and nowhere else): ``angle_style harmonic`` is
 ``E = K (theta - theta0)^2`` with ``theta0`` in degrees, so ``K = kb / 2`` and
