@@ -53,7 +53,7 @@ def main(argv=None) -> None:
     colors = plt.cm.viridis(np.linspace(0, 0.9, len(KB)))
     for kb, color in zip(KB, colors, strict=True):
         lengths = np.concatenate([r[1] for r in results["harmonic", kb]])
-        left.hist(lengths, bins=80, range=(0, 2.5), density=True, histtype="step", color=color,
+        left.hist(lengths, bins=120, range=(0.4, 1.6), density=True, histtype="step", color=color,
                   lw=1.4, label=f"kb = {kb:g}")  # fmt: skip
     left.set_xlabel("relaxed bond length l1 / l_tri (linear springs)")
     left.set_ylabel("density")
