@@ -249,11 +249,12 @@ class Bending:
     def forces(self, x: np.ndarray) -> np.ndarray:
         """``(N, 2)`` node forces ``-dE/dx``; each angle's three forces sum to zero."""
         f_i, f_j = self.arm_forces(x)
-        f = np.zeros((self.n_nodes, 2))
-        np.add.at(f, self.angles[:, 0], f_i)
-        np.add.at(f, self.angles[:, 2], f_j)
-        np.add.at(f, self.angles[:, 1], -(f_i + f_j))
-        return f
+        nodes = self.angles.T.ravel()  # i..., c..., j...
+        per_node = np.concatenate([f_i, -(f_i + f_j), f_j])
+        # bincount, not np.add.at: 4x faster at 6e5 angles.
+        return np.column_stack(
+            [np.bincount(nodes, weights=per_node[:, k], minlength=self.n_nodes) for k in (0, 1)]
+        )
 
     def virial(self, x: np.ndarray) -> np.ndarray:
         r"""``(2, 2)`` virial ``W = sum_angles a (x) f_i + b (x) f_j`` (``sum_n x_n (x) f_n``
@@ -302,9 +303,8 @@ class Bending:
 
     def row_bound(self, x: np.ndarray) -> np.ndarray:
         """``(2N,)`` Gershgorin row sums: ``sum_j |H_ij|`` of the angles' Hessian, per dof."""
-        out = np.zeros(2 * self.n_nodes)
-        np.add.at(out, self._dofs().ravel(), np.abs(self._blocks(x)).sum(axis=2).ravel())
-        return out
+        rows = np.abs(self._blocks(x)).sum(axis=2).ravel()
+        return np.bincount(self._dofs().ravel(), weights=rows, minlength=2 * self.n_nodes)
 
     def force_floor_terms(self, x: np.ndarray) -> np.ndarray:
         r"""``(N,)`` squared round-off scale of the angle forces per node, for
@@ -318,10 +318,7 @@ class Bending:
         kappa = self.kb * inv * inv + self.kb * np.abs(dtheta) * (1.0 / ra2 + 1.0 / rb2)
         reach = np.abs(x).max(axis=1)[self.angles].max(axis=1)
         term = (force + kappa * reach) ** 2
-        out = np.zeros(self.n_nodes)
-        for k in range(3):
-            np.add.at(out, self.angles[:, k], term)
-        return out
+        return np.bincount(self.angles.ravel(), weights=np.repeat(term, 3), minlength=self.n_nodes)
 
     # -- LAMMPS conventions: converted here and nowhere else --------------------------------
 

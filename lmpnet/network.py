@@ -425,13 +425,14 @@ def _check_angles(n, edges, positions, angles, bending_k, theta0):
         key = np.column_stack(
             [angles[:, 1], angles[:, [0, 2]].min(axis=1), angles[:, [0, 2]].max(axis=1)]
         )
-        _, first, counts = np.unique(key, axis=0, return_index=True, return_counts=True)
-        if (counts > 1).any():
-            repeated = key[first[counts > 1][0]]
+        order = np.lexsort(key.T[::-1])  # by centre, then the two arms (faster than unique)
+        same = (key[order[1:]] == key[order[:-1]]).all(axis=1)
+        if same.any():
+            repeated = key[order[_first_bad(same)]]
             where = np.flatnonzero((key == repeated).all(axis=1))
             raise NetworkError(
                 f"angles{where.tolist()} repeat the angle {angles[where[0]].tolist()} "
-                f"({int((counts > 1).sum())} repeated angle(s))"
+                f"({int(same.sum())} repeat(s))"
             )
     kb = _per_edge("bending_k", bending_k, n_angles, float, 1.0, per="angle")
     bad = ~(np.isfinite(kb) & (kb > 0))
