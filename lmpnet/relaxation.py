@@ -398,6 +398,7 @@ def _diagnosis(result: Relaxed) -> str:
     bending = result.springs.bending
     if result.engine == "lammps" and bending is not None:
         clamped = bending.lammps_clamped(result.positions)
+        clamped &= ~result.network.boundary[bending.angles].all(axis=1)  # held: no harm done
         if clamped.any():
             a = int(np.flatnonzero(clamped)[0])
             notes.append(
