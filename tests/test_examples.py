@@ -29,6 +29,7 @@ SCRIPTS = {
     "appendix_class4_laws": (".png", ".md", ".json"),
     "appendix_table": (".md",),
     "rigidity_threshold": (".png", ".md"),
+    "bending_stiffness": (".png", ".md"),
 }
 
 
