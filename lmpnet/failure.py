@@ -288,6 +288,10 @@ def load_to_failure(
     _check(threshold, step, max_strain, mode)
     if until not in UNTIL:
         raise ParameterError(f"until = {until!r}; expected one of {', '.join(map(repr, UNTIL))}")
+    if relaxed.network.periodic:
+        raise ParameterError("load_to_failure: a periodic network has no held faces, so its "
+                             "loss of rigidity (spans) is not defined; load a network held at "
+                             "its boundary")  # fmt: skip
     if relaxed.gamma != 0:
         raise ParameterError(f"relaxed.gamma = {relaxed.gamma!r}; expected an unsheared state")
     options.setdefault("ftol", relaxed.ftol)

@@ -12,6 +12,12 @@ for bit; classes II and III with seed ``s`` start from the very class I network 
   only while both its nodes keep degree >= 3 (no deletion pushes a degree below 3; the lattice's
   corners, of degree 2 and 3, keep all their edges).
 - **IV** (:func:`nearest_neighbour`): uniform random nodes joined to their nearest neighbours.
+
+``periodic=True`` (every class) builds the network in a periodic cell instead
+(:class:`~lmpnet.network.Network`'s ``images``): the lattice of ``nx`` by ``ny`` nodes (``ny``
+even) wraps around in both directions in a cell of ``nx`` by ``ny sqrt(3)/2``, every node has
+degree 6, and only node 0 is held (it fixes the rigid translation); class IV's neighbours are
+found across the cell's sides (minimum image). The random draws are the same as without it.
 """
 
 from __future__ import annotations
@@ -29,6 +35,7 @@ __all__ = [
     "length_disorder",
     "make_network",
     "nearest_neighbour",
+    "periodic_triangular_lattice",
     "stiffness_disorder",
     "topological_disorder",
     "triangular_lattice",
@@ -58,6 +65,33 @@ def _check_seed(seed):
     if seed < 0:
         raise ParameterError(f"seed = {seed!r}; expected >= 0")
     return int(seed)
+
+
+def periodic_triangular_lattice(nx: int, ny: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The periodic triangular lattice: positions ``(nx*ny, 2)``, edges ``(3 nx ny, 2)`` and
+    their ``images`` ``(3 nx ny, 2)`` in the cell ``(0, 0, nx, ny sqrt(3)/2)`` (``ny`` even).
+
+    Node ``r * nx + c`` sits where it sits in :func:`triangular_lattice`; edges run along the
+    rows and between rows as there, the last column and row joined to the first across the cell.
+    """
+    _check("nx", nx, lo=3, integer=True)
+    _check("ny", ny, lo=4, integer=True)
+    if ny % 2:
+        raise ParameterError(f"ny = {ny!r}; a periodic triangular lattice needs an even ny")
+    rows, cols = np.divmod(np.arange(nx * ny), nx)
+    positions = np.column_stack([cols + 0.5 * (rows % 2), rows * ROW_HEIGHT])
+    # Neighbours (dc, dr) of a node in an even and in an odd row: right, and the two above.
+    steps = {0: ((1, 0), (-1, 1), (0, 1)), 1: ((1, 0), (0, 1), (1, 1))}
+    edges, images = [], []
+    for parity, moves in steps.items():
+        r, c = rows[rows % 2 == parity], cols[rows % 2 == parity]
+        for dc, dr in moves:
+            c2, r2 = c + dc, r + dr
+            edges.append(np.column_stack([r * nx + c, (r2 % ny) * nx + c2 % nx]))
+            images.append(np.column_stack([np.floor_divide(c2, nx), np.floor_divide(r2, ny)]))
+    edges, images = np.concatenate(edges), np.concatenate(images)
+    order = np.lexsort((edges[:, 1], edges[:, 0]))
+    return positions, edges[order], images[order]
 
 
 def triangular_lattice(nx: int = 50, ny: int = 58) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -93,32 +127,50 @@ def _lattice_cell(nx: int, ny: int) -> tuple[float, float, float, float]:
     return (0.0, 0.0, nx - 0.5, (ny - 1) * ROW_HEIGHT)
 
 
-def length_disorder(seed: int, nx: int = 50, ny: int = 58, dl: float = 0.35) -> Network:
+def _check_periodic(periodic) -> bool:
+    if not isinstance(periodic, (bool, np.bool_)):
+        raise ParameterError(f"periodic = {periodic!r}; expected true or false")
+    return bool(periodic)
+
+
+def length_disorder(
+    seed: int, nx: int = 50, ny: int = 58, dl: float = 0.35, periodic: bool = False
+) -> Network:
     """Class I: the triangular lattice with every node moved uniformly in ``[-dl, dl]^2``."""
     seed = _check_seed(seed)
     _check("dl", dl, lo=0.0)
-    positions, edges, boundary = triangular_lattice(nx, ny)
+    params = {"nx": nx, "ny": ny, "dl": float(dl)}
+    if _check_periodic(periodic):
+        positions, edges, images = periodic_triangular_lattice(nx, ny)
+        boundary = np.arange(nx * ny) == 0
+        cell, params["periodic"] = (0.0, 0.0, float(nx), ny * ROW_HEIGHT), True
+    else:
+        positions, edges, boundary = triangular_lattice(nx, ny)
+        cell, images = _lattice_cell(nx, ny), None
     rng = np.random.default_rng(seed)
     positions = positions + rng.uniform(-dl, dl, size=positions.shape)
-    return Network(
-        positions, edges, boundary, cell=_lattice_cell(nx, ny), kind="I",
-        params={"nx": nx, "ny": ny, "dl": float(dl)}, seed=seed,
-    )  # fmt: skip
+    return Network(positions, edges, boundary, cell=cell, kind="I", params=params, seed=seed,
+                   images=images)  # fmt: skip
 
 
-def _with_rng(seed: int, nx: int, ny: int, dl: float):
-    base = length_disorder(seed, nx=nx, ny=ny, dl=dl)
+def _with_rng(seed: int, nx: int, ny: int, dl: float, periodic: bool = False):
+    base = length_disorder(seed, nx=nx, ny=ny, dl=dl, periodic=periodic)
     rng = np.random.default_rng(seed)
     rng.uniform(size=base.positions.shape)  # replay the draws of class I, then continue
     return base, rng
 
 
 def stiffness_disorder(
-    seed: int, nx: int = 50, ny: int = 58, dl: float = 0.35, stiffness_fraction: float = 1.0
+    seed: int,
+    nx: int = 50,
+    ny: int = 58,
+    dl: float = 0.35,
+    stiffness_fraction: float = 1.0,
+    periodic: bool = False,
 ) -> Network:
     """Class II: class I with ``round(p E)`` edges (Python's round) drawn at random set to D = 1."""
     _check("stiffness_fraction", stiffness_fraction, lo=0.0, hi=1.0)
-    base, rng = _with_rng(_check_seed(seed), nx, ny, dl)
+    base, rng = _with_rng(_check_seed(seed), nx, ny, dl, periodic)
     n_switched = round(stiffness_fraction * base.n_edges)
     switched = np.zeros(base.n_edges, dtype=bool)
     switched[rng.permutation(base.n_edges)[:n_switched]] = True
@@ -129,7 +181,12 @@ def stiffness_disorder(
 
 
 def topological_disorder(
-    seed: int, nx: int = 50, ny: int = 58, dl: float = 0.35, delete_fraction: float = 0.25
+    seed: int,
+    nx: int = 50,
+    ny: int = 58,
+    dl: float = 0.35,
+    delete_fraction: float = 0.25,
+    periodic: bool = False,
 ) -> Network:
     """Class III: class I with ``round(f E)`` edges deleted, none pushing a degree below 3.
 
@@ -137,7 +194,7 @@ def topological_disorder(
     Raises :class:`~lmpnet.errors.ParameterError` when the fraction cannot be reached.
     """
     _check("delete_fraction", delete_fraction, lo=0.0, hi=1.0)
-    base, rng = _with_rng(_check_seed(seed), nx, ny, dl)
+    base, rng = _with_rng(_check_seed(seed), nx, ny, dl, periodic)
     target = round(delete_fraction * base.n_edges)
     degree = base.degree.copy()
     keep = np.ones(base.n_edges, dtype=bool)
@@ -170,12 +227,15 @@ def nearest_neighbour(
     side: float = 49.0,
     neighbors: int = 4,
     boundary_layer: float = 1.0,
+    periodic: bool = False,
 ) -> Network:
     """Class IV: ``n_nodes`` uniform in a square of ``side``, each joined to its nearest neighbours.
 
     Mutual pairs are merged, only the largest connected component is kept (node order preserved),
     and nodes within ``boundary_layer`` of the square's edges are the boundary. ``params`` keeps
     the requested ``n_nodes``; ``Network.n_nodes`` is the size of the kept component.
+    Periodic: neighbours across the square's sides count (minimum image), and only the first
+    kept node is held (``boundary_layer`` is then unused).
     """
     seed = _check_seed(seed)
     _check("neighbors", neighbors, lo=1, integer=True)
@@ -184,7 +244,9 @@ def nearest_neighbour(
     _check("boundary_layer", boundary_layer, lo=0.0, hi=side / 2, lo_open=True)
     rng = np.random.default_rng(seed)
     points = rng.uniform(0.0, side, size=(n_nodes, 2))
-    _, nearest = cKDTree(points).query(points, k=neighbors + 1)
+    periodic = _check_periodic(periodic)
+    tree = cKDTree(points, boxsize=side) if periodic else cKDTree(points)
+    _, nearest = tree.query(points, k=neighbors + 1)
     pairs = np.column_stack([np.repeat(np.arange(n_nodes), neighbors), nearest[:, 1:].ravel()])
     pairs = np.unique(np.sort(pairs, axis=1), axis=0)
     graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n_nodes,) * 2)
@@ -196,13 +258,16 @@ def nearest_neighbour(
     edges = new_index[pairs]
     edges = edges[(edges >= 0).all(axis=1)]
     points = points[kept]
-    near_edge = np.minimum(points, side - points).min(axis=1) <= boundary_layer
-    return Network(
-        points, edges, near_edge, cell=(0.0, 0.0, float(side), float(side)), kind="IV",
-        params={"n_nodes": n_nodes, "side": float(side), "neighbors": neighbors,
-                "boundary_layer": float(boundary_layer)},
-        seed=seed,
-    )  # fmt: skip
+    params = {"n_nodes": n_nodes, "side": float(side), "neighbors": neighbors,
+              "boundary_layer": float(boundary_layer)}  # fmt: skip
+    images = None
+    if periodic:
+        images = -np.rint((points[edges[:, 1]] - points[edges[:, 0]]) / side).astype(np.int64)
+        held, params["periodic"] = np.arange(len(points)) == 0, True
+    else:
+        held = np.minimum(points, side - points).min(axis=1) <= boundary_layer
+    return Network(points, edges, held, cell=(0.0, 0.0, float(side), float(side)), kind="IV",
+                   params=params, seed=seed, images=images)  # fmt: skip
 
 
 CLASSES = {

@@ -4,6 +4,14 @@ A :class:`Network` is the undeformed ("initial") configuration of a 2D network o
 node positions, edges, which nodes are held (the boundary), and the per-edge parameters of the
 spring laws of :mod:`lmpnet.springs`. Lengths are in units of the lattice spacing ``l_tri``.
 
+A *periodic* network (``images`` given) lives in the periodic cell spanned by
+``a = (Lx, 0)`` and ``b = (tilt, Ly)`` (``Lx, Ly`` the sides of ``cell``): spring ``b`` joins
+node ``i`` to the image of node ``j`` shifted by ``images[b] = (n_a, n_b)`` cells, so its vector
+is ``x_j - x_i + n_a a + n_b b``. Simple shear tilts the cell (``tilt += gamma Ly``). There is
+no held boundary: one node is held (``boundary`` marks it), which fixes the rigid translation
+the energy is invariant under and changes nothing else (its force vanishes at equilibrium,
+since the forces of a translation-invariant energy sum to zero).
+
 Networks are built only through validation: every array is copied, checked and made read-only
 when the network is created, so a :class:`Network` that exists is a valid one.
 """
@@ -66,6 +74,9 @@ class Network:
         params: the generator parameters (read-only mapping).
         seed: the generator seed, if any.
         l_tri: the lattice spacing that lengths are measured in (1 for lmpnet's generators).
+        images: ``(E, 2)`` int, the cell shift of each spring's second node (periodic networks,
+            module docstring), or None (a network held at its boundary).
+        tilt: the cell's tilt ``xy`` (periodic networks; 0 otherwise).
 
     Raises:
         NetworkError: (a ``ValueError``) for any inconsistent input; the message names the field,
@@ -84,6 +95,8 @@ class Network:
     params: Mapping[str, Any] = field(default_factory=dict)
     seed: int | None = None
     l_tri: float = 1.0
+    images: np.ndarray | None = None
+    tilt: float = 0.0
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -138,7 +151,9 @@ class Network:
         if bad.any():
             b = _first_bad(bad)
             raise NetworkError(f"k[{b}] = {float(k[b])!r}; spring constants must be finite and > 0")
-        lengths = np.linalg.norm(positions[edges[:, 1]] - positions[edges[:, 0]], axis=1)
+        images, shifts = self._check_periodic(edges.shape[0])
+        vectors = positions[edges[:, 1]] - positions[edges[:, 0]]
+        lengths = np.linalg.norm(vectors if shifts is None else vectors + shifts, axis=1)
         l0 = _per_edge("l0", self.l0, e, float, lengths)
         bad = ~(np.isfinite(l0) & (l0 >= 0))
         if bad.any():
@@ -185,6 +200,25 @@ class Network:
         set_(self, "cell", cell)
         set_(self, "params", MappingProxyType(dict(self.params)))
         set_(self, "l_tri", float(self.l_tri))
+        set_(self, "images", None if images is None else _frozen(images))
+        set_(self, "tilt", float(self.tilt))
+
+    def _check_periodic(self, n_edges: int) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """``images`` checked (int64) and the shifts they make, or ``(None, None)``."""
+        if not np.isfinite(self.tilt):
+            raise NetworkError(f"tilt = {self.tilt!r}; expected a finite number")
+        if self.images is None:
+            if self.tilt != 0:
+                raise NetworkError(f"tilt = {self.tilt!r} needs a periodic network (images)")
+            return None, None
+        if self.cell is None:
+            raise NetworkError("a periodic network (images given) needs its cell")
+        images = np.asarray(self.images)
+        if images.shape != (n_edges, 2) or not np.issubdtype(images.dtype, np.integer):
+            raise NetworkError(f"images: shape {images.shape}, dtype {images.dtype}; expected "
+                               f"({n_edges}, 2) integers (one cell shift per edge)")  # fmt: skip
+        images = images.astype(np.int64)
+        return images, images @ _box(self.cell, self.tilt)
 
     # -- sizes and derived per-node / per-edge quantities ------------------------------------
 
@@ -208,6 +242,21 @@ class Network:
         return (xhi - xlo) * (yhi - ylo)
 
     @property
+    def periodic(self) -> bool:
+        """True for a periodic network (``images`` given)."""
+        return self.images is not None
+
+    @property
+    def box(self) -> np.ndarray:
+        """``(2, 2)`` the periodic cell's vectors as rows: ``a = (Lx, 0)``, ``b = (tilt, Ly)``."""
+        return _box(self.cell, self.tilt)
+
+    @property
+    def shifts(self) -> np.ndarray | None:
+        """``(E, 2)`` each spring's image shift ``images @ box`` (periodic), else None."""
+        return None if self.images is None else self.images @ self.box
+
+    @property
     def degree(self) -> np.ndarray:
         """``(N,)`` int, the number of springs at each node."""
         return np.bincount(self.edges.ravel(), minlength=self.n_nodes)
@@ -215,7 +264,8 @@ class Network:
     def bond_vectors(self, positions: np.ndarray | None = None) -> np.ndarray:
         """``(E, 2)`` vectors ``x[j] - x[i]`` of the edges ``(i, j)`` (default: initial ones)."""
         x = self.positions if positions is None else positions
-        return x[self.edges[:, 1]] - x[self.edges[:, 0]]
+        d = x[self.edges[:, 1]] - x[self.edges[:, 0]]
+        return d if self.images is None else d + self.shifts
 
     def lengths(self, positions: np.ndarray | None = None) -> np.ndarray:
         """``(E,)`` edge lengths at ``positions`` (initial positions by default)."""
@@ -246,6 +296,8 @@ class Network:
         ):
             raise NetworkError(f"keep must be a mask or edge indices in [0, {self.n_edges})")
         per_edge = ("edges", "k", "l0", "rest_length", "stiffness_disorder")
+        if self.images is not None:
+            per_edge += ("images",)
         selected = {name: getattr(self, name)[keep] for name in per_edge}
         return dataclasses.replace(self, **{**selected, **changes})
 
@@ -297,6 +349,11 @@ class Network:
             f"Network(kind={self.kind!r}, seed={self.seed!r}, n_nodes={self.n_nodes}, "
             f"n_edges={self.n_edges}, n_boundary={int(self.boundary.sum())})"
         )
+
+
+def _box(cell, tilt: float) -> np.ndarray:
+    xlo, ylo, xhi, yhi = cell
+    return np.array([[xhi - xlo, 0.0], [tilt, yhi - ylo]])
 
 
 def _rebuild(cls, values):

@@ -123,7 +123,10 @@ def network(
     else:
         default = network.positions
     x = default if positions is None else network.check_positions(positions)
-    lines = LineCollection(x[network.edges], linewidths=linewidth, zorder=1)
+    # Each edge from its first node along its bond vector (periodic: across the cell's sides).
+    start = x[network.edges[:, 0]]
+    segments = np.stack([start, start + network.bond_vectors(x)], axis=1)
+    lines = LineCollection(segments, linewidths=linewidth, zorder=1)
     if color_by is None:
         lines.set_color(color)
     else:

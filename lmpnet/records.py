@@ -170,6 +170,8 @@ def network_to_record(network: Network) -> tuple[dict[str, Any], dict[str, Any]]
     arrays["cell"] = np.array(network.cell, dtype=float)
     attrs = {name: getattr(network, name) for name in _NETWORK_ATTRS}
     attrs["params"] = dict(network.params)
+    if network.periodic:
+        arrays["images"], attrs["tilt"] = network.images, network.tilt
     return arrays, attrs
 
 
@@ -177,6 +179,8 @@ def _network_fields(arrays: Mapping[str, Any], attrs: Mapping[str, Any]) -> dict
     fields = {name: _need(arrays, name, "network array") for name in _NETWORK_ARRAYS}
     fields.update({name: _need(attrs, name, "network attribute") for name in _NETWORK_ATTRS})
     fields["cell"] = tuple(float(c) for c in _need(arrays, "cell", "network array"))
+    if "images" in arrays:  # periodic
+        fields["images"], fields["tilt"] = arrays["images"], float(_need(attrs, "tilt", "attr"))
     return fields
 
 
@@ -250,7 +254,7 @@ def record_to_relaxed(
         net = Network(**net)
     simulated = fields["simulated"]
     if simulated is not None:
-        simulated = Springs(edges=net.edges, n_nodes=net.n_nodes, **simulated)
+        simulated = Springs(edges=net.edges, n_nodes=net.n_nodes, shift=net.shifts, **simulated)
     return Relaxed(**{**fields, "network": net, "simulated": simulated})
 
 
@@ -351,8 +355,12 @@ def stage_network(stage: Mapping[str, Any]) -> Network:
     """
     fields = {name: _need(stage, name, "generate entry") for name in _STAGE_NETWORK}
     cell = stage.get("cell")
+    periodic = {}
+    if "images" in stage:
+        periodic = {"images": stage["images"], "tilt": float(stage["tilt"])}
     return Network(**fields, cell=None if cell is None else tuple(float(c) for c in cell),
-                   seed=stage.get("seed"), l_tri=float(stage.get("l_tri", 1.0)))  # fmt: skip
+                   seed=stage.get("seed"), l_tri=float(stage.get("l_tri", 1.0)),
+                   **periodic)  # fmt: skip
 
 
 _FIT_FIELDS = ("n", "qq_correlation", "ks_statistic", "ks_pvalue", "ad_statistic",

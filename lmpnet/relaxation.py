@@ -251,7 +251,9 @@ def relax(
         positions: ``(N, 2)`` starting positions; the boundary is held at these. Default: the
             network's initial positions.
         gamma: simple-shear strain applied to ``positions`` before relaxing (see
-            :func:`sheared_positions`); the boundary is held at its sheared place.
+            :func:`sheared_positions`); the boundary is held at its sheared place. A periodic
+            network's cell is tilted by ``gamma Ly`` as well (the result's ``network`` is the
+            tilted one).
         ftol: tolerance on the 2-norm of the interior force vector (force units, absolute, as
             LAMMPS's ``minimize`` ``ftol``). Decides ``converged``. Below the round-off floor
             (:func:`force_floor`; it scales with the stiffness) it cannot be met: a warning is
@@ -290,6 +292,8 @@ def relax(
         raise ParameterError(f"start = {start!r}; expected one of {', '.join(STARTS)}")
     x0 = network.positions if positions is None else network.check_positions(positions)
     x0 = sheared_positions(network, x0, gamma) if gamma else np.array(x0)
+    if gamma and network.periodic:  # a periodic cell is sheared by tilting it
+        network = network.replace(tilt=network.tilt + gamma * network.box[1, 1])
     springs = Springs.of(network, law)
     _check_start(springs, network, x0)
     start_seconds = {}

@@ -203,6 +203,8 @@ def class_parameters(kind: str) -> dict[str, inspect.Parameter]:
 
 def _parameter_check(p: inspect.Parameter) -> Check:
     # The type comes from the generator's default; the range is the generator's to check.
+    if isinstance(p.default, bool):
+        return Check("bool")
     return Check("integer") if isinstance(p.default, int) else Check("number")
 
 
@@ -433,6 +435,7 @@ class Scene:
             "stiffness_disorder": p.get("stiffness_fraction", 0.0) > 0 or self.law.D == "1",
             "edge_deletion": p.get("delete_fraction", 0.0) > 0,
             "nearest_neighbour": kind == "IV",
+            "periodic": p.get("periodic", False),
             "quartic": self.law.name == "quartic",
             "rest_length": self.law.rest_length > 0,
             "shear": "modulus" in q or "stress_strain" in q,
@@ -723,9 +726,11 @@ def _record(r: Relaxed) -> dict[str, Any]:
 def _generate(scene, plan_, seed, state):
     net = state["network"] = build_network(scene, seed)
     names = ("positions", "edges", "boundary", "k", "l0", "rest_length", "stiffness_disorder")
+    periodic = {"images": net.images, "tilt": net.tilt} if net.periodic else {}
     return {"kind": net.kind, "params": dict(net.params), "n_nodes": net.n_nodes,
             "n_edges": net.n_edges, "cell": net.cell, "area": net.area, "seed": net.seed,
-            "l_tri": net.l_tri, **{name: getattr(net, name) for name in names}}  # fmt: skip
+            "l_tri": net.l_tri, **periodic,
+            **{name: getattr(net, name) for name in names}}  # fmt: skip
 
 
 def _relax(scene, plan_, seed, state):

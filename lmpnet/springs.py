@@ -86,6 +86,8 @@ class Springs:
         n_nodes: number of nodes ``N``.
         c2, c4: ``(E,)`` coefficients of ``r^2 / 2`` and ``r^4 / 4`` (``c4 = 0`` for harmonic).
         lt: ``(E,)`` rest lengths.
+        shift: ``(E, 2)`` the periodic image shift added to each bond vector
+            (:attr:`lmpnet.network.Network.shifts`), or None (not periodic).
     """
 
     law: str
@@ -94,6 +96,7 @@ class Springs:
     c2: np.ndarray
     c4: np.ndarray
     lt: np.ndarray
+    shift: np.ndarray | None = None
 
     @classmethod
     def of(cls, network: Network, law: str) -> Springs:
@@ -115,7 +118,8 @@ class Springs:
                     f"{name}[{b}] = {c[b]!r} (k = {network.k[b]!r}, l0 = {network.l0[b]!r}): "
                     "the stiffness overflows"
                 )
-        return cls(law, network.edges, network.n_nodes, c2, c4, network.rest_length.copy())
+        return cls(law, network.edges, network.n_nodes, c2, c4, network.rest_length.copy(),
+                   network.shifts)  # fmt: skip
 
     # -- one spring, as a function of its length l ------------------------------------------
 
@@ -143,8 +147,9 @@ class Springs:
     # -- the whole network, as a function of node positions x (N, 2) ------------------------
 
     def bond_vectors(self, x: np.ndarray) -> np.ndarray:
-        """``(E, 2)`` vectors ``d = x[j] - x[i]``."""
-        return x[self.edges[:, 1]] - x[self.edges[:, 0]]
+        """``(E, 2)`` vectors ``d = x[j] - x[i]`` (plus ``shift``, periodic)."""
+        d = x[self.edges[:, 1]] - x[self.edges[:, 0]]
+        return d if self.shift is None else d + self.shift
 
     def energy(self, x: np.ndarray) -> float:
         """Total energy ``E = sum_b e(|d_b|)``."""
@@ -196,6 +201,20 @@ class Springs:
         off = sp.coo_matrix((-w, (i, j)), shape=(n, n))
         off = off + off.T
         return (off - sp.diags(np.asarray(off.sum(axis=1)).ravel())).tocsr()
+
+    def shift_load(self) -> np.ndarray:
+        r"""``(N, 2)`` the part of the ``c2`` energy's gradient that the periodic shifts make.
+
+        With ``d_b = x_j - x_i + s_b`` the gradient of ``sum_b c2_b |d_b|^2 / 2`` is
+        ``L x + G`` with ``G_i = -sum_{b = (i, .)} c2_b s_b + sum_{b = (., i)} c2_b s_b``
+        (``L`` the :meth:`laplacian`); zero when not periodic.
+        """
+        g = np.zeros((self.n_nodes, 2))
+        if self.shift is not None:
+            load = self.c2[:, None] * self.shift
+            np.add.at(g, self.edges[:, 0], -load)
+            np.add.at(g, self.edges[:, 1], load)
+        return g
 
     def hessian_bound(self, x: np.ndarray) -> float:
         r"""Gershgorin bound ``lambda = 2 max_i sum_{b at i} kappa_b`` on the Hessian's largest

@@ -151,6 +151,10 @@ def pore_areas(
             noding), see :mod:`lmpnet.analysis.pores`.
     """
     network, x = configuration(state, positions)
+    if network.periodic:
+        raise ParameterError("pore_areas: the pores of a periodic network are not measured "
+                             "(faces of a drawing on a torus); use a network held at its "
+                             "boundary")  # fmt: skip
     grid = None if grid_size is None else grid_size * network.l_tri
     return faces(x, network.edges, grid_size=grid).areas / lattice_cell_area(network.l_tri)
 

@@ -83,7 +83,8 @@ def _timed(seconds: dict[str, float], stage: str):
 
 
 def harmonic_solution(springs, interior, start, seconds=None) -> np.ndarray:
-    """``(N, 2)`` positions solving ``L_II X_I = -L_IB X_B`` (boundary rows copied from start).
+    """``(N, 2)`` positions solving ``L_II X_I = -L_IB X_B - G_I`` (boundary rows copied from
+    start; ``G`` the periodic shifts' load, :meth:`~lmpnet.springs.Springs.shift_load`).
 
     The exact minimum of the ``c2`` harmonic springs with zero rest length (whatever
     ``springs.c4`` and ``springs.lt`` say); ``seconds`` collects the time per stage.
@@ -93,6 +94,8 @@ def harmonic_solution(springs, interior, start, seconds=None) -> np.ndarray:
         lap = springs.laplacian()[interior]
         l_ii, l_ib = lap[:, interior], lap[:, ~interior]
         rhs = -(l_ib @ start[~interior])  # (M, 2): x and y solved together
+        if springs.shift is not None:  # periodic: the shifts load the nodes too
+            rhs -= springs.shift_load()[interior]
     with _timed(seconds, "factor"):
         lu = _factor(l_ii)
     x = start.copy()

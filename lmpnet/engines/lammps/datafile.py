@@ -21,11 +21,13 @@ from pathlib import Path
 
 import numpy as np
 
-from lmpnet.errors import ParameterError
+from lmpnet.errors import NetworkError, ParameterError
 from lmpnet.network import Network
 from lmpnet.springs import Springs
 
-__all__ = ["BondTypes", "bond_types", "read_data", "write_data"]
+__all__ = [
+    "BondTypes", "bond_types", "check_closest_images", "periodic_box", "read_data", "write_data",
+]  # fmt: skip
 
 INTERIOR_TYPE, HELD_TYPE = 1, 2
 
@@ -57,7 +59,8 @@ class BondTypes:
         """The springs LAMMPS actually simulates: each edge with its type's coefficients."""
         t = self.of_edge - 1
         law = "quartic" if np.any(self.c4) else "harmonic"
-        return Springs(law, network.edges, network.n_nodes, self.c2[t], self.c4[t], self.lt[t])
+        return Springs(law, network.edges, network.n_nodes, self.c2[t], self.c4[t], self.lt[t],
+                       network.shifts)  # fmt: skip
 
     def coefficients(self) -> np.ndarray:
         """``(T, n)`` the ``bond_coeff`` values of each type (harmonic and class2)."""
@@ -144,6 +147,37 @@ def _rows(array: np.ndarray, specs: list[str]) -> str:
     return (line * len(array)) % tuple(kept.ravel().tolist())
 
 
+def periodic_box(network: Network) -> np.ndarray:
+    """``(2, 2)`` the cell vectors of a periodic network as LAMMPS gets them: the tilt reduced
+    into ``[-Lx/2, Lx/2]`` by whole cells, rows ``a = (Lx, 0)`` and ``b' = (tilt', Ly)``.
+
+    The same lattice of images, in the box shape LAMMPS documents (its neighbour bins grow with
+    the skew; the 2025 wheel also ran 1.5 Lx unreduced, measured)."""
+    box = network.box.copy()
+    box[1, 0] -= np.rint(box[1, 0] / box[0, 0]) * box[0, 0]
+    return box
+
+
+def check_closest_images(network: Network, positions: np.ndarray) -> None:
+    """Refuse a periodic state with a spring as long as half the cell's shortest lattice vector.
+
+    LAMMPS computes each bond between the closest images of its atoms; that is the spring's own
+    image (``images``) only while ``|d| < lambda_1 / 2``, with ``lambda_1`` the shortest
+    non-zero cell vector ``i a + j b'`` (searched over ``|i|, |j| <= 2`` of the reduced box).
+    """
+    box = periodic_box(network)
+    steps = [(i, j) for i in range(-2, 3) for j in range(-2, 3) if (i, j) != (0, 0)]
+    shortest = min(float(np.linalg.norm(i * box[0] + j * box[1])) for i, j in steps)
+    lengths = network.lengths(positions)
+    b = int(np.argmax(lengths))
+    if lengths[b] >= 0.5 * shortest:
+        raise NetworkError(
+            f"edge {b} {network.edges[b].tolist()} is {lengths[b]:.6g} long, at least half the "
+            f"periodic cell's shortest vector ({shortest:.6g}): LAMMPS would join the nearer "
+            "image of its nodes instead; use a larger cell"
+        )
+
+
 def write_data(
     path: str | Path,
     network: Network,
@@ -154,14 +188,23 @@ def write_data(
     """Write the LAMMPS data file of ``network`` at ``positions`` with bond ``types``.
 
     The box is the bounding box of ``positions`` padded by one length unit; the input deck uses
-    shrink-wrapped ``s s p`` boundaries, so LAMMPS resets it and no atom can leave it.
+    shrink-wrapped ``s s p`` boundaries, so LAMMPS resets it and no atom can leave it. A
+    periodic network's box is its cell with its tilt (:func:`periodic_box`; LAMMPS wraps the
+    atoms into it and computes each bond between the closest images).
     ``Bond Coeffs`` are written for the harmonic and class2 styles (``bond_style`` must then come
     before ``read_data`` in the deck); table coefficients go in the deck.
     """
     path = Path(path)
     x = network.check_positions(positions)
     n, e = network.n_nodes, network.n_edges
-    lo, hi = x.min(axis=0) - 1.0, x.max(axis=0) + 1.0
+    if network.periodic:
+        lo, hi = np.array(network.cell[:2]), np.array(network.cell[2:])
+        box = [f"{lo[0]:.17g} {hi[0]:.17g} xlo xhi", f"{lo[1]:.17g} {hi[1]:.17g} ylo yhi",
+               "-0.5 0.5 zlo zhi", f"{periodic_box(network)[1, 0]:.17g} 0 0 xy xz yz"]  # fmt: skip
+    else:
+        lo, hi = x.min(axis=0) - 1.0, x.max(axis=0) + 1.0
+        box = [f"{lo[0]:.17g} {hi[0]:.17g} xlo xhi", f"{lo[1]:.17g} {hi[1]:.17g} ylo yhi",
+               "-0.5 0.5 zlo zhi"]  # fmt: skip
     atom_type = np.where(network.boundary, HELD_TYPE, INTERIOR_TYPE)
     ids = np.arange(1, n + 1)
     atoms = np.column_stack([ids, np.ones(n, dtype=np.int64), atom_type]).astype(np.int64)
@@ -173,9 +216,7 @@ def write_data(
         "2 atom types",
         f"{types.n_types} bond types",
         "",
-        f"{lo[0]:.17g} {hi[0]:.17g} xlo xhi",
-        f"{lo[1]:.17g} {hi[1]:.17g} ylo yhi",
-        "-0.5 0.5 zlo zhi",
+        *box,
         "",
         "Masses",
         "",

@@ -62,10 +62,16 @@ def template_folder():
     """Where the templates are: the installed package ``lmpnet.templates``, or, when lmpnet is
     imported from a source checkout (the repository on ``sys.path``, e.g. ``python -c`` in its
     root), the repository's own ``templates/`` folder, which the wheel ships as that package."""
+    # The checkout that lmpnet itself is imported from comes first: an editable install maps
+    # lmpnet.templates to *its* checkout, which is another one when a second worktree is put
+    # first on sys.path (that worktree's Python would then run the other's templates).
+    checkout = Path(__file__).resolve().parents[3]
+    if (checkout / "pyproject.toml").is_file() and (checkout / "templates" / "setup.lmp").is_file():
+        return checkout / "templates"
     try:
         return resources.files("lmpnet.templates")
     except ModuleNotFoundError:
-        return Path(__file__).resolve().parents[3] / "templates"
+        return checkout / "templates"
 
 
 def render(block: str, **values) -> str:

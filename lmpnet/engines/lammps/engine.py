@@ -62,7 +62,7 @@ import numpy as np
 
 import lmpnet
 from lmpnet.engines.lammps import parallel
-from lmpnet.engines.lammps.datafile import bond_types, write_data
+from lmpnet.engines.lammps.datafile import bond_types, check_closest_images, write_data
 from lmpnet.engines.lammps.deck import Deck
 from lmpnet.engines.lammps.library import lammps_class
 from lmpnet.engines.lammps.output import read_atoms, read_bonds, read_minimize_stats
@@ -233,6 +233,8 @@ def write_relax_deck(
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     style = options.style_for(springs.law)
+    if network.periodic:
+        check_closest_images(network, start)
     lengths = np.linalg.norm(springs.bond_vectors(start), axis=1)
     types = bond_types(springs, style, options.stiffness_bins)
     write_data(folder / DATA_FILE, network, start, types, title=f"lmpnet {springs.law} network")
@@ -242,6 +244,7 @@ def write_relax_deck(
         "setup", version=lmpnet.__version__, kind=network.kind, seed=str(network.seed),
         n_nodes=network.n_nodes, n_edges=network.n_edges, n_types=types.n_types,
         law=springs.law, deck=DECK_FILE, data_file=DATA_FILE,
+        boundary=("p", "p", "p") if network.periodic else ("s", "s", "p"),
         bond_style=("table", "spline", options.table_points) if style == "table" else style,
     )  # fmt: skip
     if style == "table":
@@ -289,7 +292,7 @@ def write_relax_deck(
         deck.add("timeout", label="lifted", seconds="off")
     if options.per_bond:
         deck.add("bond_computes", label="relax")
-    deck.add("output", label="relax")
+    deck.add("output", label="relax", coordinates=("xu", "yu") if network.periodic else ("x", "y"))
     if options.per_bond:
         deck.add("bond_dump", label="relax")
     (folder / DECK_FILE).write_text(deck.text)
