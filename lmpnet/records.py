@@ -179,6 +179,7 @@ def _network_fields(arrays: Mapping[str, Any], attrs: Mapping[str, Any]) -> dict
     fields = {name: _need(arrays, name, "network array") for name in _NETWORK_ARRAYS}
     fields.update({name: _need(attrs, name, "network attribute") for name in _NETWORK_ATTRS})
     fields["cell"] = tuple(float(c) for c in _need(arrays, "cell", "network array"))
+    fields["images"], fields["tilt"] = None, 0.0  # held at its boundary
     if "images" in arrays:  # periodic
         fields["images"], fields["tilt"] = arrays["images"], float(_need(attrs, "tilt", "attr"))
     return fields

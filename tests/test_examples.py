@@ -21,6 +21,7 @@ SCRIPTS = {
     "fig5_laws_per_class": (".png", ".md", ".json"),
     "fig6_shear_modulus": (".png", ".md"),
     "failure_shear": (".png", ".md"),
+    "periodic_vs_fixed": (".png", ".md"),
     "fig7_pore_sizes": (".png",),
     "fig8_pore_qq": (".png", ".md", ".json"),
     "appendix_stretch_qq": (".png", ".md", ".json"),
