@@ -139,3 +139,33 @@ def test_a_scene_run_under_mpiexec_is_refused_with_a_pointer(tmp_path):
 def test_serial_runs_have_no_communicator():
     assert parallel.world() is None and parallel.rank() == 0 and parallel.size() == 1
     assert parallel.on_root(sum, [1, 2]) == 3
+
+
+PERIODIC_DRIVER = textwrap.dedent(
+    """
+    import numpy as np
+    import lmpnet
+    from lmpnet.engines.lammps import parallel
+    from lmpnet.shear import shear_modulus
+
+    network = lmpnet.make_network("III", seed=1, nx=24, ny=24, periodic=True)
+    modulus = shear_modulus(network, "quartic", "lammps")
+    np.savez(f"periodic-{parallel.rank()}.npz", mu=modulus.mu, mu_bound=modulus.error_bound,
+             x=modulus.relaxed.positions, bound=modulus.relaxed.error_bound,
+             log=modulus.relaxed.log)
+    """
+)
+
+
+def test_a_periodic_cell_on_two_ranks_agrees_with_the_reference(tmp_path):
+    """Bonds across the periodic box's sides are split between the ranks' subdomains."""
+    _run_driver(tmp_path, PERIODIC_DRIVER)
+    ranks = [dict(np.load(tmp_path / f"periodic-{r}.npz")) for r in (0, 1)]
+    assert "2 by 1 by 1 MPI processor grid" in str(ranks[0]["log"])
+    network = lmpnet.make_network("III", seed=1, nx=24, ny=24, periodic=True)
+    reference = shear_modulus(network, "quartic", "reference")
+    run = ranks[0]
+    assert float(run["mu"]) == float(ranks[1]["mu"])
+    assert abs(run["mu"] - reference.mu) <= run["mu_bound"] + reference.error_bound
+    gap = np.linalg.norm(run["x"] - reference.relaxed.positions)
+    assert gap <= run["bound"] + reference.relaxed.error_bound
