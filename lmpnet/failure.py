@@ -111,19 +111,10 @@ def _held_part(network: Network, keep: np.ndarray) -> tuple[Network, np.ndarray,
     n_pieces, labels = connected_components(graph, directed=False)
     held = np.zeros(n_pieces, dtype=bool)
     held[labels[network.boundary]] = True
-    nodes = np.flatnonzero(held[labels])  # a held node with no spring left stays: it is held
+    nodes = held[labels]  # a held node with no spring left stays: it is held
     springs = np.flatnonzero(keep)
-    springs = springs[held[labels[network.edges[springs, 0]]]]
-    index = np.full(n, -1)
-    index[nodes] = np.arange(len(nodes))
-    per_edge = {name: getattr(network, name)[springs]
-                for name in ("k", "l0", "rest_length", "stiffness_disorder")}  # fmt: skip
-    part = Network(
-        positions=network.positions[nodes], edges=index[network.edges[springs]],
-        boundary=network.boundary[nodes], cell=network.cell, kind=network.kind,
-        params=network.params, seed=network.seed, l_tri=network.l_tri, **per_edge,
-    )  # fmt: skip
-    return part, nodes, springs
+    springs = springs[nodes[network.edges[springs, 0]]]
+    return network.keep_edges(springs).keep_nodes(nodes), np.flatnonzero(nodes), springs
 
 
 @dataclass(frozen=True, eq=False)
@@ -272,6 +263,10 @@ def load_to_failure(
     _check(threshold, step, max_strain, mode)
     if until not in UNTIL:
         raise ParameterError(f"until = {until!r}; expected one of {', '.join(map(repr, UNTIL))}")
+    if relaxed.network.periodic:
+        raise ParameterError("load_to_failure: a periodic network has no held faces, so its "
+                             "loss of rigidity (spans) is not defined; load a network held at "
+                             "its boundary")  # fmt: skip
     if relaxed.gamma != 0:
         raise ParameterError(f"relaxed.gamma = {relaxed.gamma!r}; expected an unsheared state")
     options.setdefault("ftol", relaxed.ftol)

@@ -4,6 +4,14 @@ A :class:`Network` is the undeformed ("initial") configuration of a 2D network o
 node positions, edges, which nodes are held (the boundary), and the per-edge parameters of the
 spring laws of :mod:`lmpnet.springs`. Lengths are in units of the lattice spacing ``l_tri``.
 
+A *periodic* network (``images`` given) lives in the periodic cell spanned by
+``a = (Lx, 0)`` and ``b = (tilt, Ly)`` (``Lx, Ly`` the sides of ``cell``): spring ``b`` joins
+node ``i`` to the image of node ``j`` shifted by ``images[b] = (n_a, n_b)`` cells, so its vector
+is ``x_j - x_i + n_a a + n_b b``. Simple shear tilts the cell (``tilt += gamma Ly``). There is
+no held boundary: one node is held (``boundary`` marks it), which fixes the rigid translation
+the energy is invariant under and changes nothing else (its force vanishes at equilibrium,
+since the forces of a translation-invariant energy sum to zero).
+
 Networks are built only through validation: every array is copied, checked and made read-only
 when the network is created, so a :class:`Network` that exists is a valid one.
 """
@@ -72,6 +80,9 @@ class Network:
         bending_k: ``(A,)`` float > 0, bending stiffness ``kb`` of each angle (energy/rad^2).
         theta0: ``(A,)`` float in ``[0, pi]``, rest angles in radians; by default the angles
             of ``positions`` (bending-stress-free as built).
+        images: ``(E, 2)`` int, the cell shift of each spring's second node (periodic networks,
+            module docstring), or None (a network held at its boundary).
+        tilt: the cell's tilt ``xy`` (periodic networks; 0 otherwise).
 
     Raises:
         NetworkError: (a ``ValueError``) for any inconsistent input; the message names the field,
@@ -93,6 +104,8 @@ class Network:
     angles: np.ndarray | None = None
     bending_k: np.ndarray | float = 1.0
     theta0: np.ndarray | None = None
+    images: np.ndarray | None = None
+    tilt: float = 0.0
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -147,7 +160,9 @@ class Network:
         if bad.any():
             b = _first_bad(bad)
             raise NetworkError(f"k[{b}] = {float(k[b])!r}; spring constants must be finite and > 0")
-        lengths = np.linalg.norm(positions[edges[:, 1]] - positions[edges[:, 0]], axis=1)
+        images, shifts = self._check_periodic(edges.shape[0])
+        vectors = positions[edges[:, 1]] - positions[edges[:, 0]]
+        lengths = np.linalg.norm(vectors if shifts is None else vectors + shifts, axis=1)
         l0 = _per_edge("l0", self.l0, e, float, lengths)
         bad = ~(np.isfinite(l0) & (l0 >= 0))
         if bad.any():
@@ -186,6 +201,11 @@ class Network:
         angles, bending_k, theta0 = _check_angles(
             n, edges, positions, self.angles, self.bending_k, self.theta0
         )
+        if len(angles) and images is not None:
+            raise NetworkError(
+                f"{len(angles)} angle(s) on a periodic network: bending measures its arms from "
+                "the positions, not across the cell's sides; bend a network held at its boundary"
+            )
 
         set_(self, "positions", _frozen(positions))
         set_(self, "edges", _frozen(edges))
@@ -200,6 +220,25 @@ class Network:
         set_(self, "angles", _frozen(angles))
         set_(self, "bending_k", _frozen(bending_k))
         set_(self, "theta0", _frozen(theta0))
+        set_(self, "images", None if images is None else _frozen(images))
+        set_(self, "tilt", float(self.tilt))
+
+    def _check_periodic(self, n_edges: int) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """``images`` checked (int64) and the shifts they make, or ``(None, None)``."""
+        if not np.isfinite(self.tilt):
+            raise NetworkError(f"tilt = {self.tilt!r}; expected a finite number")
+        if self.images is None:
+            if self.tilt != 0:
+                raise NetworkError(f"tilt = {self.tilt!r} needs a periodic network (images)")
+            return None, None
+        if self.cell is None:
+            raise NetworkError("a periodic network (images given) needs its cell")
+        images = np.asarray(self.images)
+        if images.shape != (n_edges, 2) or not np.issubdtype(images.dtype, np.integer):
+            raise NetworkError(f"images: shape {images.shape}, dtype {images.dtype}; expected "
+                               f"({n_edges}, 2) integers (one cell shift per edge)")  # fmt: skip
+        images = images.astype(np.int64)
+        return images, images @ _box(self.cell, self.tilt)
 
     # -- sizes and derived per-node / per-edge quantities ------------------------------------
 
@@ -227,6 +266,21 @@ class Network:
         return (xhi - xlo) * (yhi - ylo)
 
     @property
+    def periodic(self) -> bool:
+        """True for a periodic network (``images`` given)."""
+        return self.images is not None
+
+    @property
+    def box(self) -> np.ndarray:
+        """``(2, 2)`` the periodic cell's vectors as rows: ``a = (Lx, 0)``, ``b = (tilt, Ly)``."""
+        return _box(self.cell, self.tilt)
+
+    @property
+    def shifts(self) -> np.ndarray | None:
+        """``(E, 2)`` each spring's image shift ``images @ box`` (periodic), else None."""
+        return None if self.images is None else self.images @ self.box
+
+    @property
     def degree(self) -> np.ndarray:
         """``(N,)`` int, the number of springs at each node."""
         return np.bincount(self.edges.ravel(), minlength=self.n_nodes)
@@ -250,7 +304,8 @@ class Network:
     def bond_vectors(self, positions: np.ndarray | None = None) -> np.ndarray:
         """``(E, 2)`` vectors ``x[j] - x[i]`` of the edges ``(i, j)`` (default: initial ones)."""
         x = self.positions if positions is None else positions
-        return x[self.edges[:, 1]] - x[self.edges[:, 0]]
+        d = x[self.edges[:, 1]] - x[self.edges[:, 0]]
+        return d if self.images is None else d + self.shifts
 
     def lengths(self, positions: np.ndarray | None = None) -> np.ndarray:
         """``(E,)`` edge lengths at ``positions`` (initial positions by default)."""
@@ -324,6 +379,8 @@ class Network:
         ):
             raise NetworkError(f"keep must be a mask or edge indices in [0, {self.n_edges})")
         per_edge = ("edges", "k", "l0", "rest_length", "stiffness_disorder")
+        if self.images is not None:
+            per_edge += ("images",)
         selected = {name: getattr(self, name)[keep] for name in per_edge}
         if self.n_angles and "angles" not in changes:
             kept = _edge_keys(selected["edges"], self.n_nodes)
@@ -336,6 +393,21 @@ class Network:
                 theta0=self.theta0[whole],
             )
         return dataclasses.replace(self, **{**selected, **changes})
+
+    def keep_nodes(self, keep: np.ndarray) -> Network:
+        """A validated copy with only the nodes selected by the ``(N,)`` mask ``keep``, the
+        edges between them and the angles whose arms both remain (renumbered in order)."""
+        keep = np.asarray(keep)
+        if keep.dtype != bool or keep.shape != (self.n_nodes,):
+            raise NetworkError(f"keep: {keep.dtype} {keep.shape}; expected a ({self.n_nodes},) "
+                               "bool mask")  # fmt: skip
+        index = np.full(self.n_nodes, -1)
+        index[keep] = np.arange(int(keep.sum()))
+        part = self.keep_edges((index[self.edges] >= 0).all(axis=1))
+        return dataclasses.replace(
+            part, positions=self.positions[keep], edges=index[part.edges],
+            boundary=self.boundary[keep], angles=index[part.angles],
+        )  # fmt: skip
 
     def check_positions(self, positions: np.ndarray, name: str = "positions") -> np.ndarray:
         """Return ``positions`` as a ``(N, 2)`` float array, or raise naming what is wrong."""
@@ -385,6 +457,11 @@ class Network:
             f"Network(kind={self.kind!r}, seed={self.seed!r}, n_nodes={self.n_nodes}, "
             f"n_edges={self.n_edges}, n_boundary={int(self.boundary.sum())})"
         )
+
+
+def _box(cell, tilt: float) -> np.ndarray:
+    xlo, ylo, xhi, yhi = cell
+    return np.array([[xhi - xlo, 0.0], [tilt, yhi - ylo]])
 
 
 def _rebuild(cls, values):

@@ -62,7 +62,7 @@ import numpy as np
 
 import lmpnet
 from lmpnet.engines.lammps import parallel
-from lmpnet.engines.lammps.datafile import bond_types, write_data
+from lmpnet.engines.lammps.datafile import bond_types, check_closest_images, write_data
 from lmpnet.engines.lammps.deck import Deck
 from lmpnet.engines.lammps.library import lammps_class
 from lmpnet.engines.lammps.output import read_atoms, read_bonds, read_minimize_stats
@@ -239,6 +239,8 @@ def write_relax_deck(
         )
     folder.mkdir(parents=True, exist_ok=True)
     style = options.style_for(springs.law)
+    if network.periodic:
+        check_closest_images(network, start)
     lengths = np.linalg.norm(springs.bond_vectors(start), axis=1)
     types = bond_types(springs, style, options.stiffness_bins)
     write_data(folder / DATA_FILE, network, start, types, title=f"lmpnet {springs.law} network")
@@ -249,6 +251,7 @@ def write_relax_deck(
         n_nodes=network.n_nodes, n_edges=network.n_edges, n_types=types.n_types,
         law=springs.law, deck=DECK_FILE,
         atom_style="bond" if springs.bending is None else "angle",
+        boundary=("p", "p", "p") if network.periodic else ("s", "s", "p"),
         bond_style=("table", "spline", options.table_points) if style == "table" else style,
     )  # fmt: skip
     if springs.bending is not None:  # only then: a network without angles pays nothing
@@ -299,7 +302,7 @@ def write_relax_deck(
         deck.add("timeout", label="lifted", seconds="off")
     if options.per_bond:
         deck.add("bond_computes", label="relax")
-    deck.add("output", label="relax")
+    deck.add("output", label="relax", coordinates=("xu", "yu") if network.periodic else ("x", "y"))
     if options.per_bond:
         deck.add("bond_dump", label="relax")
     (folder / DECK_FILE).write_text(deck.text)
