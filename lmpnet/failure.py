@@ -112,9 +112,8 @@ def _held_part(network: Network, keep: np.ndarray) -> tuple[Network, np.ndarray,
     held = np.zeros(n_pieces, dtype=bool)
     held[labels[network.boundary]] = True
     nodes = held[labels]  # a held node with no spring left stays: it is held
-    springs = np.flatnonzero(keep)
-    springs = springs[nodes[network.edges[springs, 0]]]
-    return network.keep_edges(springs).keep_nodes(nodes), np.flatnonzero(nodes), springs
+    springs = np.flatnonzero(keep & nodes[network.edges[:, 0]])
+    return network.keep_nodes(nodes, keep), np.flatnonzero(nodes), springs
 
 
 @dataclass(frozen=True, eq=False)

@@ -378,11 +378,16 @@ class Network:
             and not (np.issubdtype(keep.dtype, np.integer) and (np.abs(keep) < self.n_edges).all())
         ):
             raise NetworkError(f"keep must be a mask or edge indices in [0, {self.n_edges})")
+        selected = self._edge_subset(keep, angles="angles" not in changes)
+        return dataclasses.replace(self, **{**selected, **changes})
+
+    def _edge_subset(self, keep: np.ndarray, angles: bool = True) -> dict:
+        """The per-edge arrays of the edges ``keep``, and the angles whose arms both remain."""
         per_edge = ("edges", "k", "l0", "rest_length", "stiffness_disorder")
         if self.images is not None:
             per_edge += ("images",)
         selected = {name: getattr(self, name)[keep] for name in per_edge}
-        if self.n_angles and "angles" not in changes:
+        if self.n_angles and angles:
             kept = _edge_keys(selected["edges"], self.n_nodes)
             whole = _has_edges(kept, self.angles[:, [0, 1]], self.n_nodes) & _has_edges(
                 kept, self.angles[:, [1, 2]], self.n_nodes
@@ -392,22 +397,25 @@ class Network:
                 bending_k=self.bending_k[whole],
                 theta0=self.theta0[whole],
             )
-        return dataclasses.replace(self, **{**selected, **changes})
+        return selected
 
-    def keep_nodes(self, keep: np.ndarray) -> Network:
+    def keep_nodes(self, keep: np.ndarray, edges: np.ndarray | None = None) -> Network:
         """A validated copy with only the nodes selected by the ``(N,)`` mask ``keep``, the
-        edges between them and the angles whose arms both remain (renumbered in order)."""
+        edges between them (and in the ``(E,)`` mask ``edges``, if given) and the angles whose
+        arms both remain, renumbered in order."""
         keep = np.asarray(keep)
         if keep.dtype != bool or keep.shape != (self.n_nodes,):
             raise NetworkError(f"keep: {keep.dtype} {keep.shape}; expected a ({self.n_nodes},) "
                                "bool mask")  # fmt: skip
         index = np.full(self.n_nodes, -1)
         index[keep] = np.arange(int(keep.sum()))
-        part = self.keep_edges((index[self.edges] >= 0).all(axis=1))
-        return dataclasses.replace(
-            part, positions=self.positions[keep], edges=index[part.edges],
-            boundary=self.boundary[keep], angles=index[part.angles],
-        )  # fmt: skip
+        among = (index[self.edges] >= 0).all(axis=1)
+        selected = self._edge_subset(among if edges is None else among & edges)
+        selected["edges"] = index[selected["edges"]]
+        if "angles" in selected:
+            selected["angles"] = index[selected["angles"]]
+        return dataclasses.replace(self, positions=self.positions[keep],
+                                   boundary=self.boundary[keep], **selected)  # fmt: skip
 
     def check_positions(self, positions: np.ndarray, name: str = "positions") -> np.ndarray:
         """Return ``positions`` as a ``(N, 2)`` float array, or raise naming what is wrong."""

@@ -666,7 +666,8 @@ def classify_modulus(state, mu: float | None = None, *, report: Rigidity | None 
       held rows (the bulk is floppy; what modulus is left is the held-held springs' own
       ``mu_held`` and the boundary layer that holding the boundary rigidifies, a surface term
       that falls as ``1 / L``), else ``"rigid"``.
-    - Otherwise (some springs compressed or at rest, others stretched): ``"undetermined"``.
+    - Otherwise (some springs compressed or at rest, others stretched), or at rest with
+      bending angles (which the count leaves out): ``"undetermined"``.
 
     Args:
         state: a :class:`~lmpnet.network.Network` (its initial positions) or a
@@ -690,6 +691,13 @@ def classify_modulus(state, mu: float | None = None, *, report: Rigidity | None 
         return ModulusVerdict(
             "undetermined",
             quoted + "springs neither all in tension nor all at rest: the count does not apply",
+            measured,
+        )
+    if network.n_angles:
+        return ModulusVerdict(
+            "undetermined",
+            quoted + f"springs at rest with {network.n_angles} bending angle(s): the count and "
+            "the pebble game know central forces only",
             measured,
         )
     if report is None or report.linear is None:

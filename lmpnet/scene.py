@@ -30,6 +30,12 @@ are derived from it. An example (every key but ``measure.quantities`` has a defa
     gammas = [0.01, 0.02]     # strains of the stress-strain curve
     average = "virial"        # virial | length_weighted
 
+    [bending]                 # angle springs between edges meeting at a node; kb = 0: none
+    kb = 0.01                 # bending stiffness (energy / rad^2), >= 0
+    pairs = "consecutive"     # consecutive (every neighbouring pair) | straight (fibres)
+    max_deviation = 0.5236    # straight pairs: radians from pi (default 30 degrees)
+    rest = "initial"          # initial (theta0 the initial angles) | straight (theta0 = pi)
+
     [failure]                 # only read when measure.quantities has "failure"
     threshold = 2.5           # breaking stretch l1 / l0, > 0
     step = 0.01               # strain increment, > 0
@@ -76,7 +82,7 @@ from typing import Any
 
 import numpy as np
 
-from lmpnet import analysis, rigidity
+from lmpnet import analysis, bending, rigidity
 from lmpnet import statistics as stats
 from lmpnet.engines import reference
 from lmpnet.engines.lammps.datafile import bond_types
@@ -328,6 +334,19 @@ class ShearSection:
 
 
 @dataclass(frozen=True)
+class BendingSection:
+    """``[bending]``: angle springs (:meth:`lmpnet.network.Network.with_bending`; ``kb = 0``,
+    the default, puts none: no angle, no LAMMPS angle command)."""
+
+    kb: float = _field(0.0, Check("number", lo=0.0), "bending stiffness (energy/rad^2)")
+    pairs: str = _field("consecutive", Check("choice", bending.PAIRS), "which edge pairs")
+    max_deviation: float = _field(bending.DEFAULT_MAX_DEVIATION,
+                                  Check("number", lo=0.0, lo_open=True),
+                                  "straight pairs: radians from pi")  # fmt: skip
+    rest: str = _field("initial", Check("choice", ("initial", "straight")), "rest angles")
+
+
+@dataclass(frozen=True)
 class FailureSection:
     """``[failure]``: the loading to failure (:func:`lmpnet.failure.load_to_failure`; unused
     unless ``failure`` is measured)."""
@@ -385,7 +404,7 @@ class MeasureSection:
 
 
 SECTIONS = {"network": NetworkSection, "law": LawSection, "engine": EngineSection,
-            "shear": ShearSection, "failure": FailureSection,
+            "shear": ShearSection, "bending": BendingSection, "failure": FailureSection,
             "measure": MeasureSection}  # fmt: skip
 
 
@@ -397,7 +416,7 @@ class Scene:
     """A validated scene; build it with :func:`load_scene` or :meth:`Scene.from_dict`.
 
     Attributes:
-        network, law, engine, shear, failure, measure: the sections.
+        network, law, engine, shear, bending, failure, measure: the sections.
         name: the bundled name or the file's stem (None for text); not compared.
         source: the TOML text it was read from, verbatim (provenance); not compared.
     """
@@ -406,6 +425,7 @@ class Scene:
     law: LawSection
     engine: EngineSection
     shear: ShearSection
+    bending: BendingSection
     failure: FailureSection
     measure: MeasureSection
     name: str | None = field(default=None, compare=False)
@@ -422,6 +442,7 @@ class Scene:
             law=law,
             engine=EngineSection.parse(tables["engine"], law.name),
             shear=ShearSection(**_checked(ShearSection, tables["shear"], "shear")),
+            bending=BendingSection(**_checked(BendingSection, tables["bending"], "bending")),
             failure=FailureSection(**_checked(FailureSection, tables["failure"], "failure")),
             measure=MeasureSection(**_checked(MeasureSection, tables["measure"], "measure")),
             name=name,
@@ -451,6 +472,7 @@ class Scene:
             "quartic": self.law.name == "quartic",
             "rest_length": self.law.rest_length == "l0" or self.law.rest_length > 0,
             "shear": "modulus" in q or "stress_strain" in q,
+            "bending": self.bending.kb > 0,
             "failure": "failure" in q,
             "rigidity": "rigidity" in q,
         }
@@ -461,7 +483,7 @@ class Scene:
         net = self.network
         out = {"network": {"kind": net.kind, "seed": net.seed,
                            "realizations": net.realizations, **net.params}}  # fmt: skip
-        for section in ("law", "engine", "shear", "failure", "measure"):
+        for section in ("law", "engine", "shear", "bending", "failure", "measure"):
             values = getattr(self, section)
             out[section] = {name: getattr(values, name) for name in _declared(type(values))}
         del out["engine"]["max_iterations"]
@@ -470,6 +492,10 @@ class Scene:
             del out["shear"]["gammas"]
         if "failure" not in self.measure.quantities:
             del out["failure"]  # a scene that does not load to failure does not say how
+        if self.bending.kb == 0:
+            del out["bending"]
+        elif self.bending.pairs != "straight":
+            del out["bending"]["max_deviation"]
         return out
 
     def to_toml(self) -> str:
@@ -496,6 +522,16 @@ def _check_together(scene: Scene) -> None:
             f"law.D = {scene.law.D!r} with network.kind = 'II': class II's stiffness_fraction "
             "says which edges are at D = 1; use law.D = 'class', or class I with law.D = '1'"
         )
+    b = scene.bending
+    if b.pairs != "straight" and b.max_deviation != BendingSection.max_deviation:
+        raise ParameterError(f"bending.max_deviation = {b.max_deviation!r} is for "
+                             "bending.pairs = 'straight' only")  # fmt: skip
+    if b.rest == "straight" and b.pairs != "straight":
+        raise ParameterError("bending.rest = 'straight' (theta0 = pi) is for bending.pairs = "
+                             "'straight' (fibres) only")  # fmt: skip
+    if b.kb > 0 and scene.network.params.get("periodic", False):
+        raise ParameterError("bending.kb > 0 with network.periodic = true: bending is not "
+                             "measured across a periodic cell's sides")  # fmt: skip
     if "stress_strain" in q and not scene.shear.gammas:
         raise ParameterError("measure 'stress_strain' needs shear.gammas (a list of strains)")
     if q == ("figures",):
@@ -530,7 +566,14 @@ def build_network(scene: Scene, seed: int) -> Network:
             changes["rest_length"] = rest
         if law.D != "class":
             changes["stiffness_disorder"] = law.D == "1"
-        return network.replace(**changes) if changes else network
+        network = network.replace(**changes) if changes else network
+        b = scene.bending
+        if b.kb > 0:
+            network = network.with_bending(
+                b.kb, b.pairs, b.max_deviation if b.pairs == "straight" else None,
+                theta0=np.pi if b.rest == "straight" else None,
+            )  # fmt: skip
+        return network
     except ValueError as error:
         text = str(error)
         named = any(text.startswith(f"{key} =") for key in [*section.params, "seed"])

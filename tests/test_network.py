@@ -508,3 +508,27 @@ def test_to_networkx():
     assert moved.nodes[1]["pos"] == (2.0, 0.0)
     with raises("positions.shape = (7, 2); expected (8, 2)"):
         net.to_networkx(positions=POSITIONS)
+
+
+def test_keep_nodes_renumbers_edges_and_angles():
+    from lmpnet.bending import Bending
+    from lmpnet.generate import make_network
+
+    net = make_network("I", seed=0, nx=6, ny=6).with_bending(0.5)
+    keep = np.ones(net.n_nodes, dtype=bool)
+    keep[[7, 14]] = False  # two interior nodes
+    part = net.keep_nodes(keep)
+    old = np.flatnonzero(keep)  # new index -> old index
+    assert part.n_nodes == net.n_nodes - 2
+    kept_edges = ~np.isin(net.edges, [7, 14]).any(axis=1)
+    np.testing.assert_array_equal(old[part.edges], net.edges[kept_edges])
+    np.testing.assert_array_equal(part.l0, net.l0[kept_edges])
+    kept_angles = ~np.isin(net.angles, [7, 14]).any(axis=1)
+    np.testing.assert_array_equal(old[part.angles], net.angles[kept_angles])
+    np.testing.assert_array_equal(part.theta0, net.theta0[kept_angles])
+    energy = Bending.of(net).angle_energies(net.positions + 0.01)[kept_angles].sum()
+    assert Bending.of(part).energy(part.positions + 0.01) == pytest.approx(energy, rel=1e-14)
+    fewer = net.keep_nodes(keep, edges=np.arange(net.n_edges) != 0)
+    assert fewer.n_edges == part.n_edges - 1
+    with pytest.raises(NetworkError, match="bool mask"):
+        net.keep_nodes(np.flatnonzero(keep))

@@ -206,6 +206,9 @@ def test_threshold_verdicts():
     assert verdict.report.floppy_modes > 0 and not verdict.report.spans
     mixed = above.replace(rest_length=above.l0 * np.where(np.arange(above.n_edges) % 2, 2, 0.5))
     assert rg.classify_modulus(mixed).verdict == "undetermined"
+    bent = below.with_bending(0.1)  # angles stiffen what the central-force count calls floppy
+    verdict = rg.classify_modulus(bent)
+    assert verdict.verdict == "undetermined" and "bending" in verdict.reason
 
 
 # -- engines -----------------------------------------------------------------------------------

@@ -80,6 +80,12 @@ ERRORS = [
     (scene_text(["failure"], failure="tresh = 2"), ["unknown key 'failure.tresh'"]),
     (scene_text(law="rest_length = 'l1'"), ["law.rest_length = 'l1'", ">= 0 or one of 'l0'"]),
     (scene_text(law="rest_length = -1"), ["law.rest_length = -1", ">= 0 or one of 'l0'"]),
+    (scene_text(bending="kb = -1"), ["bending.kb = -1", ">= 0"]),
+    (scene_text(bending="kb = 1\nmax_deviation = 0.2"), ["bending.max_deviation = 0.2",
+                                                         "'straight' only"]),
+    (scene_text(bending="kb = 1\nrest = 'straight'"), ["bending.rest = 'straight'"]),
+    (scene_text(network="[network]\nnx = 8\nny = 8\nperiodic = true", bending="kb = 1"),
+     ["network.periodic = true"]),
     (SMALL + "[measure]\nquantities = ['lengths']\nranks = true",
      ["unknown key 'measure.ranks'", "allowed: quantities, rank, initial"]),
     (scene_text(network="[network]\nnxx = 8"),
@@ -204,7 +210,8 @@ STRING_KEYS = _string_keys()
 def test_the_string_keys_are_those_expected():
     expected = {"network.kind", "law.name", "law.D", "engine.name", "engine.min_style",
                 "engine.line", "engine.bond_style", "engine.start", "shear.average",
-                "failure.mode", "failure.until", "law.rest_length",
+                "failure.mode", "failure.until", "law.rest_length", "bending.pairs",
+                "bending.rest",
                 "measure.quantities"}  # fmt: skip
     assert set(STRING_KEYS) == expected
 
@@ -558,3 +565,22 @@ def test_springs_at_rest_rigidity_measure_and_the_modulus_verdict():
     pooled = summarize(scene, None, [result])["pool"]
     assert pooled["modulus"]["floppy"].tolist() == [True]
     assert pooled["rigidity"]["floppy_modes"].tolist() == [expected["floppy_modes"]]
+
+
+def test_bending_is_an_effect_only_with_a_stiffness_and_reaches_the_network():
+    off = load_scene(scene_text(["lengths"]))
+    assert "bending" not in off.effects and "bending" not in off.to_dict()
+    assert build_network(off, 0).n_angles == 0
+    fibres = load_scene(scene_text(["modulus"], bending="kb = 0.1\npairs = 'straight'\n"
+                                   "max_deviation = 0.3\nrest = 'straight'",
+                                   engine="name = 'reference'"))  # fmt: skip
+    assert "bending" in fibres.effects and load_scene(fibres.to_toml()) == fibres
+    net = build_network(fibres, 0)
+    expected = lmpnet.make_network("I", seed=0, nx=8, ny=8).with_bending(0.1, "straight", 0.3,
+                                                                   theta0=np.pi)  # fmt: skip
+    np.testing.assert_array_equal(net.angles, expected.angles)
+    assert np.all(net.theta0 == np.pi) and np.all(net.bending_k == 0.1)
+    stiff = run_realization(fibres, None, 0)["shear_modulus"]["mu"]
+    plain = run_realization(load_scene(scene_text(["modulus"], engine="name = 'reference'")),
+                            None, 0)["shear_modulus"]["mu"]  # fmt: skip
+    assert stiff > plain
