@@ -29,6 +29,8 @@ from lmpnet.engines.lammps import library
 from lmpnet.engines.lammps.deck import COMMANDS
 from lmpnet.engines.lammps.engine import LINE_SEARCHES, MIN_STYLES
 from lmpnet.errors import ConvergenceError, ParameterError
+from lmpnet.bending import PAIRS
+from lmpnet.failure import MODES, UNTIL
 from lmpnet.generate import CLASSES
 from lmpnet.relaxation import STARTS
 from lmpnet.run import summarize
@@ -255,7 +257,8 @@ def test_injection_through_numbers_and_keys_fails(no_lammps, text, key):
 
 FIXED_NAMES = {*CLASSES, *LAWS, "class", "l0", "1", "lammps", "reference", *MIN_STYLES,
                *LINE_SEARCHES, *(s for styles in LAMMPS_STYLES.values() for s in styles),
-               *AVERAGES, *MEASURES, *STARTS}  # fmt: skip
+               *AVERAGES, *MEASURES, *STARTS, *MODES, *UNTIL, *PAIRS,
+               "initial", "straight"}  # fmt: skip
 
 
 def _strings(value):
