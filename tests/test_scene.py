@@ -24,12 +24,12 @@ import pytest
 
 import lmpnet
 import lmpnet.scene
+from lmpnet.bending import PAIRS
 from lmpnet.engines.lammps import engine as lammps_engine
 from lmpnet.engines.lammps import library
 from lmpnet.engines.lammps.deck import COMMANDS
 from lmpnet.engines.lammps.engine import LINE_SEARCHES, MIN_STYLES
 from lmpnet.errors import ConvergenceError, ParameterError
-from lmpnet.bending import PAIRS
 from lmpnet.failure import MODES, UNTIL
 from lmpnet.generate import CLASSES
 from lmpnet.relaxation import STARTS
