@@ -70,7 +70,7 @@ def affine_positions(network: Network, positions: np.ndarray, mode: str, strain:
     """``(N, 2)`` ``positions`` deformed by ``strain`` in ``mode`` about the cell's centre."""
     if mode == "shear":
         return sheared_positions(network, positions, strain)
-    y_c = 0.5 * (network.cell[1] + network.cell[3])
+    y_c = 0.5 * (network.cell[1] + network.cell[network.dim + 1])
     out = np.array(positions, dtype=float)
     out[:, 1] = y_c + (1.0 + strain) * (out[:, 1] - y_c)
     return out
@@ -128,8 +128,8 @@ class Failure:
         threshold: the breaking stretch ``l1 / l0``.
         strains: ``(S,)`` strain after each increment: ``0, step, 2 step, ...`` (increment 0 is
             the relaxed state, whose springs past the threshold break first).
-        stresses: ``(S, 2, 2)`` stress after each increment's avalanche (module docstring).
-        peak_stresses: ``(S, 2, 2)`` stress of each loaded state before its avalanche.
+        stresses: ``(S, d, d)`` stress after each increment's avalanche (module docstring).
+        peak_stresses: ``(S, d, d)`` stress of each loaded state before its avalanche.
         stress_error: ``(S,)`` bound on the error of the loaded component of ``stresses``
             against the exact equilibrium (:func:`lmpnet.shear._stress_error`; NaN for
             non-zero rest lengths).
@@ -335,13 +335,15 @@ def load_to_failure(
             if until == "rigidity":
                 break
 
+    d = intact.dim
+
     def cat(parts, dtype):
         return np.concatenate(parts).astype(dtype) if parts else np.zeros(0, dtype)
 
     return Failure(
         network=intact, law=law, engine=engine, mode=mode, threshold=float(threshold),
-        strains=np.array(rows["strain"]), stresses=np.array(rows["stress"]).reshape(-1, 2, 2),
-        peak_stresses=np.array(rows["peak"]).reshape(-1, 2, 2),
+        strains=np.array(rows["strain"]), stresses=np.array(rows["stress"]).reshape(-1, d, d),
+        peak_stresses=np.array(rows["peak"]).reshape(-1, d, d),
         stress_error=np.array(rows["error"]),
         energies=np.array(rows["energy"]), n_springs=np.array(rows["n_springs"], dtype=int),
         spanning=np.array(rows["spanning"], dtype=bool),

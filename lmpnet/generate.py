@@ -34,19 +34,37 @@ from lmpnet.network import Network
 
 __all__ = [
     "CLASSES",
+    "LATTICE_MODULUS",
+    "check_parameter",
+    "check_seed",
+    "delete_edges",
+    "generators",
     "length_disorder",
     "make_network",
     "nearest_neighbour",
+    "nearest_pairs",
     "periodic_triangular_lattice",
+    "reference_modulus",
     "stiffness_disorder",
+    "switch_stiffness",
     "topological_disorder",
     "triangular_lattice",
 ]
 
 ROW_HEIGHT = np.sqrt(3.0) / 2.0
 
+LATTICE_MODULUS = {2: np.sqrt(3.0) / 4.0, 3: 1.0 / np.sqrt(2.0)}
+"""Shear modulus ``mu0 / k`` of the regular lattice (triangular in 2D, fcc in 3D, unit spacing)
+of springs stress-free at their initial length: ``(1/V) sum_b k n_x^2 r_y^2`` per node, 3/8 over
+``sqrt(3)/2`` (2D) and 1/2 over ``1/sqrt(2)`` (3D, cube axes along x, y, z)."""
 
-def _check(name: str, value, lo=None, hi=None, integer=False, lo_open=False):
+
+def reference_modulus(network: Network) -> float:
+    """``mu0``: :data:`LATTICE_MODULUS` of the network's dimension times its mean ``k``."""
+    return float(LATTICE_MODULUS[network.dim] * np.mean(network.k))
+
+
+def check_parameter(name: str, value, lo=None, hi=None, integer=False, lo_open=False):
     if integer:
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
             raise ParameterError(f"{name} = {value!r}; expected an integer")
@@ -61,7 +79,7 @@ def _check(name: str, value, lo=None, hi=None, integer=False, lo_open=False):
     return value
 
 
-def _check_seed(seed):
+def check_seed(seed):
     if seed is None or isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
         raise ParameterError(f"seed = {seed!r}; expected an integer (every network needs one)")
     if seed < 0:
@@ -76,8 +94,8 @@ def periodic_triangular_lattice(nx: int, ny: int) -> tuple[np.ndarray, np.ndarra
     Node ``r * nx + c`` sits where it sits in :func:`triangular_lattice`; edges run along the
     rows and between rows as there, the last column and row joined to the first across the cell.
     """
-    _check("nx", nx, lo=3, integer=True)
-    _check("ny", ny, lo=4, integer=True)
+    check_parameter("nx", nx, lo=3, integer=True)
+    check_parameter("ny", ny, lo=4, integer=True)
     if ny % 2:
         raise ParameterError(f"ny = {ny!r}; a periodic triangular lattice needs an even ny")
     rows, cols = np.divmod(np.arange(nx * ny), nx)
@@ -103,8 +121,8 @@ def triangular_lattice(nx: int = 50, ny: int = 58) -> tuple[np.ndarray, np.ndarr
     the rows and ``(ny-1)(2 nx - 1)`` between rows (8485 in all for 50 x 58). The boundary is the
     first and last row and the first and last node of every row.
     """
-    _check("nx", nx, lo=2, integer=True)
-    _check("ny", ny, lo=2, integer=True)
+    check_parameter("nx", nx, lo=2, integer=True)
+    check_parameter("ny", ny, lo=2, integer=True)
     rows, cols = np.divmod(np.arange(nx * ny), nx)
     positions = np.column_stack([cols + 0.5 * (rows % 2), rows * ROW_HEIGHT])
     index = np.arange(nx * ny).reshape(ny, nx)
@@ -139,8 +157,8 @@ def length_disorder(
     seed: int, nx: int = 50, ny: int = 58, dl: float = 0.35, periodic: bool = False
 ) -> Network:
     """Class I: the triangular lattice with every node moved uniformly in ``[-dl, dl]^2``."""
-    seed = _check_seed(seed)
-    _check("dl", dl, lo=0.0)
+    seed = check_seed(seed)
+    check_parameter("dl", dl, lo=0.0)
     params = {"nx": nx, "ny": ny, "dl": float(dl)}
     if _check_periodic(periodic):
         positions, edges, images = periodic_triangular_lattice(nx, ny)
@@ -171,14 +189,19 @@ def stiffness_disorder(
     periodic: bool = False,
 ) -> Network:
     """Class II: class I with ``round(p E)`` edges (Python's round) drawn at random set to D = 1."""
-    _check("stiffness_fraction", stiffness_fraction, lo=0.0, hi=1.0)
-    base, rng = _with_rng(_check_seed(seed), nx, ny, dl, periodic)
-    n_switched = round(stiffness_fraction * base.n_edges)
+    check_parameter("stiffness_fraction", stiffness_fraction, lo=0.0, hi=1.0)
+    base, rng = _with_rng(check_seed(seed), nx, ny, dl, periodic)
+    return switch_stiffness(base, rng, stiffness_fraction)
+
+
+def switch_stiffness(base: Network, rng: np.random.Generator, fraction: float) -> Network:
+    """Class II from a class I ``base``: ``round(fraction E)`` edges drawn by ``rng`` at D = 1."""
+    n_switched = round(fraction * base.n_edges)
     switched = np.zeros(base.n_edges, dtype=bool)
     switched[rng.permutation(base.n_edges)[:n_switched]] = True
     return base.replace(
         stiffness_disorder=switched, kind="II",
-        params={**base.params, "stiffness_fraction": float(stiffness_fraction)},
+        params={**base.params, "stiffness_fraction": float(fraction)},
     )  # fmt: skip
 
 
@@ -219,9 +242,23 @@ def topological_disorder(
         ParameterError: a parameter out of range, or a fraction that cannot be reached (the
             message names ``min_degree`` and how many deletions the connectivity rule refused).
     """
-    _check("delete_fraction", delete_fraction, lo=0.0, hi=1.0)
-    _check("min_degree", min_degree, lo=1, hi=3, integer=True)
-    base, rng = _with_rng(_check_seed(seed), nx, ny, dl, periodic)
+    check_parameter("delete_fraction", delete_fraction, lo=0.0, hi=1.0)
+    check_parameter("min_degree", min_degree, lo=1, hi=3, integer=True)
+    base, rng = _with_rng(check_seed(seed), nx, ny, dl, periodic)
+    return delete_edges(base, rng, delete_fraction, min_degree, default_min_degree=3)
+
+
+def delete_edges(
+    base: Network,
+    rng: np.random.Generator,
+    delete_fraction: float,
+    min_degree: int,
+    default_min_degree: int,
+) -> Network:
+    """Class III from a class I ``base`` (see :func:`topological_disorder`): edges in ``rng``'s
+    order, deleted while both nodes keep degree ``>= min_degree`` and every node its path to
+    the boundary. ``params`` records ``min_degree`` unless it is ``default_min_degree``."""
+    seed = base.seed
     target = round(delete_fraction * base.n_edges)
     degree = base.degree.copy()
     keep = np.ones(base.n_edges, dtype=bool)
@@ -257,7 +294,7 @@ def topological_disorder(
             f"{why if refused else ''}; seed {seed})"
         )
     params = {**base.params, "delete_fraction": float(delete_fraction)}
-    if min_degree != 3:
+    if min_degree != default_min_degree:
         params["min_degree"] = int(min_degree)
     return base.keep_edges(keep, kind="III", params=params)
 
@@ -314,27 +351,15 @@ def nearest_neighbour(
     Periodic: neighbours across the square's sides count (minimum image), and only the first
     kept node is held (``boundary_layer`` is then unused).
     """
-    seed = _check_seed(seed)
-    _check("neighbors", neighbors, lo=1, integer=True)
-    _check("n_nodes", n_nodes, lo=neighbors + 1, integer=True)
-    _check("side", side, lo=0.0, lo_open=True)
-    _check("boundary_layer", boundary_layer, lo=0.0, hi=side / 2, lo_open=True)
+    seed = check_seed(seed)
+    check_parameter("neighbors", neighbors, lo=1, integer=True)
+    check_parameter("n_nodes", n_nodes, lo=neighbors + 1, integer=True)
+    check_parameter("side", side, lo=0.0, lo_open=True)
+    check_parameter("boundary_layer", boundary_layer, lo=0.0, hi=side / 2, lo_open=True)
     rng = np.random.default_rng(seed)
     points = rng.uniform(0.0, side, size=(n_nodes, 2))
     periodic = _check_periodic(periodic)
-    tree = cKDTree(points, boxsize=side) if periodic else cKDTree(points)
-    _, nearest = tree.query(points, k=neighbors + 1)
-    pairs = np.column_stack([np.repeat(np.arange(n_nodes), neighbors), nearest[:, 1:].ravel()])
-    pairs = np.unique(np.sort(pairs, axis=1), axis=0)
-    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n_nodes,) * 2)
-    _, labels = connected_components(graph, directed=False)
-    largest = np.argmax(np.bincount(labels))
-    kept = np.flatnonzero(labels == largest)
-    new_index = np.full(n_nodes, -1)
-    new_index[kept] = np.arange(len(kept))
-    edges = new_index[pairs]
-    edges = edges[(edges >= 0).all(axis=1)]
-    points = points[kept]
+    points, edges = nearest_pairs(points, neighbors, side if periodic else None)
     params = {"n_nodes": n_nodes, "side": float(side), "neighbors": neighbors,
               "boundary_layer": float(boundary_layer)}  # fmt: skip
     images = None
@@ -347,6 +372,24 @@ def nearest_neighbour(
                    params=params, seed=seed, images=images)  # fmt: skip
 
 
+def nearest_pairs(points: np.ndarray, neighbors: int, box: float | None = None):
+    """``(points, edges)``: each point joined to its ``neighbors`` nearest (minimum image in a
+    periodic cube of side ``box``), mutual pairs merged, only the largest connected component
+    kept (point order preserved, edges renumbered)."""
+    n = len(points)
+    tree = cKDTree(points) if box is None else cKDTree(points, boxsize=box)
+    _, nearest = tree.query(points, k=neighbors + 1)
+    pairs = np.column_stack([np.repeat(np.arange(n), neighbors), nearest[:, 1:].ravel()])
+    pairs = np.unique(np.sort(pairs, axis=1), axis=0)
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+    _, labels = connected_components(graph, directed=False)
+    kept = np.flatnonzero(labels == np.argmax(np.bincount(labels)))
+    new_index = np.full(n, -1)
+    new_index[kept] = np.arange(len(kept))
+    edges = new_index[pairs]
+    return points[kept], edges[(edges >= 0).all(axis=1)]
+
+
 CLASSES = {
     "I": length_disorder,
     "II": stiffness_disorder,
@@ -356,12 +399,25 @@ CLASSES = {
 """The generator of each network class."""
 
 
-def make_network(kind: str, seed: int, **params) -> Network:
+def generators(dim: int = 2) -> dict:
+    """The generator of each class in ``dim`` dimensions: :data:`CLASSES` (2) or
+    :data:`lmpnet.generate3d.CLASSES` (3)."""
+    if dim == 2:
+        return CLASSES
+    if dim == 3:
+        from lmpnet import generate3d
+
+        return generate3d.CLASSES
+    raise ParameterError(f"dim = {dim!r}; expected 2 or 3")
+
+
+def make_network(kind: str, seed: int, dim: int = 2, **params) -> Network:
     """Build a network of class ``kind`` (``"I"``, ``"II"``, ``"III"`` or ``"IV"``).
 
     Args:
         kind: the network class.
         seed: the random seed (required; same seed, same network).
+        dim: 2 (the paper's networks, :mod:`lmpnet.generate`) or 3 (:mod:`lmpnet.generate3d`).
         **params: the class's parameters (see the generator of each class); an unknown name is
             an error that lists the known ones.
 
@@ -370,13 +426,15 @@ def make_network(kind: str, seed: int, **params) -> Network:
         >>> net.n_nodes, net.n_edges
         (2900, 8485)
     """
-    if kind not in CLASSES:
-        raise ParameterError(f"kind = {kind!r}; expected one of {', '.join(CLASSES)}")
-    generator = CLASSES[kind]
+    classes = generators(dim)
+    if kind not in classes:
+        raise ParameterError(f"kind = {kind!r}; expected one of {', '.join(classes)}")
+    generator = classes[kind]
     known = generator.__code__.co_varnames[1 : generator.__code__.co_argcount]
     unknown = sorted(set(params) - set(known))
     if unknown:
         raise ParameterError(
-            f"unknown parameter(s) {', '.join(unknown)} for class {kind}; known: {', '.join(known)}"
+            f"unknown parameter(s) {', '.join(unknown)} for class {kind} in {dim}D; known: "
+            f"{', '.join(known)}"
         )
     return generator(seed, **params)

@@ -56,10 +56,11 @@ def _first_bad(mask: np.ndarray) -> int:
 
 @dataclass(frozen=True, eq=False)
 class Network:
-    """A 2D spring network in its initial configuration.
+    """A 2D (or 3D) spring network in its initial configuration.
 
     Attributes:
-        positions: ``(N, 2)`` float, initial node positions in units of ``l_tri``.
+        positions: ``(N, d)`` float, initial node positions in units of ``l_tri``; ``d = 2``, or
+            ``d = 3`` for a 3D network (then neither periodic nor bent).
         edges: ``(E, 2)`` int, node indices of each spring. Edge ``b`` is LAMMPS bond ``b + 1``
             and node ``i`` is LAMMPS atom ``i + 1``.
         boundary: ``(N,)`` bool, True for nodes held in place during relaxation.
@@ -69,7 +70,8 @@ class Network:
         stiffness_disorder: ``(E,)`` bool, True where ``D = 1`` (stiffness ``k / l0``), False where
             ``D = l0`` (length disorder only).
         cell: ``(xlo, ylo, xhi, yhi)``, the rectangle the boundary outlines; its area is the ``A``
-            of the stress. Defaults to the bounding box of ``positions``.
+            of the stress (3D: ``(xlo, ylo, zlo, xhi, yhi, zhi)``, its volume). Defaults to the
+            bounding box of ``positions``.
         kind: network class (``"I"``, ``"II"``, ``"III"``, ``"IV"``) or ``"custom"``.
         params: the generator parameters (read-only mapping).
         seed: the generator seed, if any.
@@ -110,8 +112,9 @@ class Network:
     def __post_init__(self) -> None:
         set_ = object.__setattr__
         positions = np.asarray(self.positions, dtype=float)
-        if positions.ndim != 2 or positions.shape[1] != 2:
-            raise NetworkError(f"positions.shape = {positions.shape}; expected (N, 2)")
+        if positions.ndim != 2 or positions.shape[1] not in (2, 3):
+            raise NetworkError(f"positions.shape = {positions.shape}; expected (N, 2) or (N, 3)")
+        dim = positions.shape[1]
         n = positions.shape[0]
         bad = ~np.isfinite(positions).all(axis=1)
         if bad.any():
@@ -184,16 +187,21 @@ class Network:
                 "undefined for a zero initial length"
             )
 
+        names = _CELL_NAMES[dim]
         if self.cell is None:
             lo, hi = positions.min(axis=0), positions.max(axis=0)
-            cell = (float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1]))
+            cell = tuple(float(c) for c in (*lo, *hi))
         else:
             cell = tuple(float(c) for c in self.cell)
-            if len(cell) != 4 or not np.isfinite(cell).all():
-                raise NetworkError(f"cell = {self.cell!r}; expected finite (xlo, ylo, xhi, yhi)")
-        if not (cell[2] > cell[0] and cell[3] > cell[1]):
+            if len(cell) != 2 * dim or not np.isfinite(cell).all():
+                raise NetworkError(f"cell = {self.cell!r}; expected finite ({', '.join(names)})")
+        if not all(cell[dim + a] > cell[a] for a in range(dim)):
             given = "" if self.cell is not None else " (the bounding box of positions: pass cell)"
-            raise NetworkError(f"cell = {cell}{given}; expected xhi > xlo and yhi > ylo")
+            raise NetworkError(f"cell = {cell}{given}; expected every hi > lo ({', '.join(names)})")
+        if dim == 3 and (self.images is not None or (self.angles is not None
+                                                     and np.size(self.angles))):  # fmt: skip
+            raise NetworkError("a 3D network can be neither periodic nor bent (images, angles: "
+                               "2D only)")  # fmt: skip
         if not (np.isfinite(self.l_tri) and self.l_tri > 0):
             raise NetworkError(f"l_tri = {self.l_tri!r}; expected a finite length > 0")
 
@@ -260,10 +268,15 @@ class Network:
         return ~self.boundary
 
     @property
+    def dim(self) -> int:
+        """The dimension, 2 or 3 (the columns of ``positions``)."""
+        return self.positions.shape[1]
+
+    @property
     def area(self) -> float:
-        """Area ``A`` of the cell, the normalization of the virial stress."""
-        xlo, ylo, xhi, yhi = self.cell
-        return (xhi - xlo) * (yhi - ylo)
+        """Area ``A`` of the cell (its volume in 3D), the normalization of the virial stress."""
+        lo, hi = np.array(self.cell[: self.dim]), np.array(self.cell[self.dim :])
+        return float(np.prod(hi - lo))
 
     @property
     def periodic(self) -> bool:
@@ -293,16 +306,18 @@ class Network:
         lattices these are the first and last rows; for class IV the boundary layer's nodes
         nearer the bottom (top) than any other side.
         """
-        x, y = self.positions[:, 0], self.positions[:, 1]
-        xlo, ylo, xhi, yhi = self.cell
-        side = np.minimum(np.abs(x - xlo), np.abs(xhi - x))
-        below, above = np.abs(y - ylo), np.abs(yhi - y)
+        d = self.dim
+        lo, hi = np.array(self.cell[:d]), np.array(self.cell[d:])
+        gaps = np.minimum(np.abs(self.positions - lo), np.abs(hi - self.positions))
+        side = np.delete(gaps, 1, axis=1).min(axis=1)  # the nearest side that is not y's
+        y = self.positions[:, 1]
+        below, above = np.abs(y - lo[1]), np.abs(hi[1] - y)
         bottom = self.boundary & (below <= side) & (below <= above)
         top = self.boundary & (above <= side) & (above < below)
         return bottom, top
 
     def bond_vectors(self, positions: np.ndarray | None = None) -> np.ndarray:
-        """``(E, 2)`` vectors ``x[j] - x[i]`` of the edges ``(i, j)`` (default: initial ones)."""
+        """``(E, d)`` vectors ``x[j] - x[i]`` of the edges ``(i, j)`` (default: initial ones)."""
         x = self.positions if positions is None else positions
         d = x[self.edges[:, 1]] - x[self.edges[:, 0]]
         return d if self.images is None else d + self.shifts
@@ -418,7 +433,7 @@ class Network:
                                    boundary=self.boundary[keep], **selected)  # fmt: skip
 
     def check_positions(self, positions: np.ndarray, name: str = "positions") -> np.ndarray:
-        """Return ``positions`` as a ``(N, 2)`` float array, or raise naming what is wrong."""
+        """Return ``positions`` as a ``(N, d)`` float array, or raise naming what is wrong."""
         x = np.asarray(positions, dtype=float)
         if x.shape != self.positions.shape:
             raise NetworkError(f"{name}.shape = {x.shape}; expected {self.positions.shape}")
@@ -465,6 +480,9 @@ class Network:
             f"Network(kind={self.kind!r}, seed={self.seed!r}, n_nodes={self.n_nodes}, "
             f"n_edges={self.n_edges}, n_boundary={int(self.boundary.sum())})"
         )
+
+
+_CELL_NAMES = {2: ("xlo", "ylo", "xhi", "yhi"), 3: ("xlo", "ylo", "zlo", "xhi", "yhi", "zhi")}
 
 
 def _box(cell, tilt: float) -> np.ndarray:

@@ -22,6 +22,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
+from lmpnet.errors import ParameterError
 from lmpnet.network import Network
 
 __all__ = ["PebbleGame", "pebble_game"]
@@ -150,6 +151,11 @@ def _ground_frame(boundary_nodes: np.ndarray) -> list[tuple[int, int]]:
     return frame
 
 
+def _check_2d(network: Network) -> None:
+    if network.dim != 2:
+        raise ParameterError(f"the pebble game here is the 2D one; this network is {network.dim}D")
+
+
 def pebble_game(
     network: Network, *, held: bool = True, edges: np.ndarray | None = None
 ) -> PebbleGame:
@@ -193,6 +199,7 @@ def pebble_game(
         >>> pebble_game(square).floppy  # one corner held: it turns about it as well
         2
     """
+    _check_2d(network)
     t0 = time.perf_counter()
     n = network.n_nodes
     edges = network.edges if edges is None else np.asarray(edges, dtype=np.int64)

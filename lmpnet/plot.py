@@ -123,9 +123,10 @@ def network(
     else:
         default = network.positions
     x = default if positions is None else network.check_positions(positions)
-    # Each edge from its first node along its bond vector (periodic: across the cell's sides).
+    # Each edge from its first node along its bond vector (periodic: across the cell's sides);
+    # a 3D network is drawn projected onto the xy plane.
     start = x[network.edges[:, 0]]
-    segments = np.stack([start, start + network.bond_vectors(x)], axis=1)
+    segments = np.stack([start, start + network.bond_vectors(x)], axis=1)[..., :2]
     lines = LineCollection(segments, linewidths=linewidth, zorder=1)
     if color_by is None:
         lines.set_color(color)

@@ -230,7 +230,7 @@ def force_floor(springs: Springs, network: Network, positions: np.ndarray) -> fl
 
 def sheared_positions(network: Network, positions: np.ndarray, gamma: float) -> np.ndarray:
     """``positions`` under the simple shear ``x += gamma (y - y_c)``, ``y_c`` the cell's centre."""
-    y_c = 0.5 * (network.cell[1] + network.cell[3])
+    y_c = 0.5 * (network.cell[1] + network.cell[network.dim + 1])
     out = np.array(positions, dtype=float)
     out[:, 0] += gamma * (out[:, 1] - y_c)
     return out

@@ -50,6 +50,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from lmpnet.errors import ConvergenceError, ParameterError
+from lmpnet.generate import reference_modulus
 from lmpnet.network import Network
 from lmpnet.pebble import PebbleGame, pebble_game
 from lmpnet.springs import Springs
@@ -402,7 +403,7 @@ def linear_modulus(
         mu_network=mu_network,
         mu_held=mu_held,
         mu_affine=mu_affine,
-        mu0=float(np.sqrt(3.0) * np.mean(network.k) / 4.0),
+        mu0=reference_modulus(network),
         resolution=float(resolution),
         floppy=bool(mu_network <= resolution),
         displacement=u.reshape(-1, 2),
@@ -611,6 +612,9 @@ def rigidity(
         >>> report.floppy_modes, report.spans, report.rigid
         (25, False, False)
     """
+    if network.dim != 2:
+        raise ParameterError(f"rigidity: Maxwell count and pebble game in 2D only; this network "
+                             f"is {network.dim}D")  # fmt: skip
     x = _positions(network, positions)
     tensed, unstressed = _rest_state(network, x)
     free = pebble_game(network, held=False)
@@ -691,6 +695,12 @@ def classify_modulus(state, mu: float | None = None, *, report: Rigidity | None 
         return ModulusVerdict(
             "undetermined",
             quoted + "springs neither all in tension nor all at rest: the count does not apply",
+            measured,
+        )
+    if network.dim != 2:
+        return ModulusVerdict(
+            "undetermined",
+            quoted + f"springs not all in tension in {network.dim}D: the count here is 2D only",
             measured,
         )
     if network.n_angles:

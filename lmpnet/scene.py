@@ -90,7 +90,7 @@ from lmpnet.engines.lammps.engine import LammpsOptions
 from lmpnet.engines.lammps.tables import MAX_TABLE_TYPES
 from lmpnet.errors import ConvergenceError, ParameterError
 from lmpnet.failure import MODES, UNTIL, load_to_failure
-from lmpnet.generate import CLASSES, make_network
+from lmpnet.generate import CLASSES, generators, make_network
 from lmpnet.network import Network
 from lmpnet.relaxation import ENGINES, STARTS, Relaxed, relax
 from lmpnet.shear import AVERAGES, shear_modulus, stress_strain
@@ -206,9 +206,10 @@ def _checked(cls, table: Mapping, path: str, extra: Sequence[str] = (), where: s
 # -- the sections --------------------------------------------------------------------------------
 
 
-def class_parameters(kind: str) -> dict[str, inspect.Parameter]:
-    """The parameters of class ``kind``'s generator (``lmpnet.generate.CLASSES``), seed aside."""
-    parameters = inspect.signature(CLASSES[kind]).parameters
+def class_parameters(kind: str, dim: int = 2) -> dict[str, inspect.Parameter]:
+    """The parameters of class ``kind``'s generator in ``dim`` dimensions
+    (:func:`lmpnet.generate.generators`), seed aside."""
+    parameters = inspect.signature(generators(dim)[kind]).parameters
     return {name: p for name, p in parameters.items() if name != "seed"}
 
 
@@ -231,6 +232,7 @@ class NetworkSection:
     """
 
     kind: str = _field("I", Check("choice", tuple(CLASSES)), "network class")
+    dim: int = _field(2, Check("integer", lo=2), "dimension: 2 (the paper's) or 3")
     seed: int = _field(0, Check("integer", lo=0), "seed of the first realization")
     realizations: int = _field(1, Check("integer", lo=1), "number of realizations")
     params: Mapping[str, Any] = field(default_factory=dict)
@@ -241,8 +243,12 @@ class NetworkSection:
     @classmethod
     def parse(cls, table: Mapping) -> NetworkSection:
         kind = Check("choice", tuple(CLASSES))("network.kind", table.get("kind", cls.kind))
-        parameters = class_parameters(kind)
-        values = _checked(cls, table, "network", list(parameters), f" for class {kind}")
+        dim = Check("integer", lo=2)("network.dim", table.get("dim", cls.dim))
+        if dim > 3:
+            raise ParameterError(f"network.dim = {dim!r}: expected 2 or 3")
+        parameters = class_parameters(kind, dim)
+        where = f" for class {kind}" + (" in 3D" if dim == 3 else "")
+        values = _checked(cls, table, "network", list(parameters), where)
         params = {name: p.default for name, p in parameters.items()}
         params.update({name: _parameter_check(p)(f"network.{name}", table[name])
                        for name, p in parameters.items() if name in table})  # fmt: skip
@@ -469,6 +475,7 @@ class Scene:
             "edge_deletion": p.get("delete_fraction", 0.0) > 0,
             "nearest_neighbour": kind == "IV",
             "periodic": p.get("periodic", False),
+            "three_dimensions": self.network.dim == 3,
             "quartic": self.law.name == "quartic",
             "rest_length": self.law.rest_length == "l0" or self.law.rest_length > 0,
             "shear": "modulus" in q or "stress_strain" in q,
@@ -481,7 +488,8 @@ class Scene:
     def to_dict(self) -> dict[str, dict[str, Any]]:
         """Every setting, defaults filled in, as plain TOML values (no None)."""
         net = self.network
-        out = {"network": {"kind": net.kind, "seed": net.seed,
+        out = {"network": {"kind": net.kind, **({"dim": 3} if net.dim == 3 else {}),
+                           "seed": net.seed,
                            "realizations": net.realizations, **net.params}}  # fmt: skip
         for section in ("law", "engine", "shear", "bending", "failure", "measure"):
             values = getattr(self, section)
@@ -529,6 +537,13 @@ def _check_together(scene: Scene) -> None:
     if b.rest == "straight" and b.pairs != "straight":
         raise ParameterError("bending.rest = 'straight' (theta0 = pi) is for bending.pairs = "
                              "'straight' (fibres) only")  # fmt: skip
+    if scene.network.dim == 3:
+        for name in ("pores", "rigidity"):
+            if name in q:
+                raise ParameterError(f"measure {name!r} with network.dim = 3: "
+                                     f"{MEASURES[name].doc.split(':')[0]} is 2D only")  # fmt: skip
+        if b.kb > 0:
+            raise ParameterError("bending.kb > 0 with network.dim = 3: bending is 2D only")
     if b.kb > 0 and scene.network.params.get("periodic", False):
         raise ParameterError("bending.kb > 0 with network.periodic = true: bending is not "
                              "measured across a periodic cell's sides")  # fmt: skip
@@ -557,7 +572,7 @@ def build_network(scene: Scene, seed: int) -> Network:
     """
     section, law = scene.network, scene.law
     try:
-        network = make_network(section.kind, seed=seed, **section.params)
+        network = make_network(section.kind, seed=seed, dim=section.dim, **section.params)
         changes = {}
         if np.any(network.k != law.k):
             changes["k"] = law.k
@@ -580,8 +595,9 @@ def build_network(scene: Scene, seed: int) -> Network:
         raise ParameterError(("network." if named else "network: ") + text) from error
 
 
-def schema(kind: str = "I") -> dict[str, tuple[str, Any, str]]:
-    """Every key a scene of class ``kind`` may set: ``{dotted key: (kind, default, allowed)}``.
+def schema(kind: str = "I", dim: int = 2) -> dict[str, tuple[str, Any, str]]:
+    """Every key a scene of class ``kind`` in ``dim`` dimensions may set:
+    ``{dotted key: (kind, default, allowed)}``.
 
     ``kind`` is a :class:`Check` kind, or ``lammps`` for the options LammpsOptions checks
     (``allowed`` is then the field's annotation, e.g. ``"str"``).
@@ -592,7 +608,7 @@ def schema(kind: str = "I") -> dict[str, tuple[str, Any, str]]:
             default = f.default_factory() if callable(f.default_factory) else f.default
             out[f"{section}.{name}"] = (f.metadata["check"].kind, default,
                                         f.metadata["check"].allowed())  # fmt: skip
-    for name, p in class_parameters(kind).items():
+    for name, p in class_parameters(kind, dim).items():
         check = _parameter_check(p)
         out[f"network.{name}"] = (check.kind, p.default, f"{check.allowed()} (generator's range)")
     for name in LAMMPS_KEYS:

@@ -49,6 +49,7 @@ import numpy as np
 
 from lmpnet.bending import Bending
 from lmpnet.errors import ParameterError
+from lmpnet.generate import reference_modulus
 from lmpnet.network import Network
 from lmpnet.relaxation import Relaxed, relax
 from lmpnet.rigidity import ModulusVerdict, classify_modulus
@@ -123,8 +124,8 @@ def lammps_stress(state: Relaxed) -> np.ndarray:
     """``(2, 2)`` stress from LAMMPS's own virial pressure: ``-P Lx Ly / A`` (LAMMPS engine)."""
     if "lammps" not in state.extras:
         raise ParameterError(f"lammps_stress needs a LAMMPS result; this one is {state.engine!r}")
-    lx, ly = state.extras["lammps"]["box"]
-    return -state.extras["lammps"]["pressure"] * lx * ly / state.network.area
+    box = np.prod(state.extras["lammps"]["box"])  # Lx Ly (Lz in 3D)
+    return -state.extras["lammps"]["pressure"] * box / state.network.area
 
 
 def _stress_error(state: Relaxed, component: tuple[int, int] = (0, 1)) -> float:
@@ -153,7 +154,7 @@ def _stress_error(state: Relaxed, component: tuple[int, int] = (0, 1)) -> float:
     v = (2.0 * springs.c4 * r[:, a] * r[:, b])[:, None] * r
     v[:, a] += g * r[:, b]
     v[:, b] += g * r[:, a]
-    grad = np.zeros((network.n_nodes, 2))
+    grad = np.zeros((network.n_nodes, network.dim))
     np.add.at(grad, network.edges[:, 1], v)
     np.add.at(grad, network.edges[:, 0], -v)
     delta = state.error_bound
@@ -169,7 +170,8 @@ class ShearModulus:
 
     Attributes:
         mu: ``d sigma_xy / d gamma`` (force per length, 2D).
-        mu0: ``sqrt(3) k / 4`` with ``k`` the network's mean spring constant.
+        mu0: ``sqrt(3) k / 4`` with ``k`` the network's mean spring constant (3D: ``k / sqrt(2)``,
+            :func:`lmpnet.generate.reference_modulus`).
         gamma: the strain step ``g`` of the central difference.
         average: the stress definition (``"virial"`` or ``"length_weighted"``).
         stress_plus, stress_minus: ``(2, 2)`` stresses at ``+g`` and ``-g``.
@@ -255,7 +257,7 @@ def shear_modulus(
     mu = (s_plus[0, 1] - s_minus[0, 1]) / (2.0 * gamma)
     scale = relaxed.network.area / relaxed.bond_lengths.sum() if average != "virial" else 1.0
     error = sum(_stress_error(s) for s in (plus, minus)) * scale / (2 * gamma)
-    mu0 = np.sqrt(3.0) * float(np.mean(relaxed.network.k)) / 4.0
+    mu0 = reference_modulus(relaxed.network)
     return ShearModulus(
         mu=float(mu),
         mu0=mu0,

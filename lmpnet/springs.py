@@ -174,7 +174,7 @@ class Springs:
         d = self.bond_vectors(x)
         l = np.linalg.norm(d, axis=1)
         pull = self._tension_over_length(l)[:, None] * d
-        f = np.zeros((self.n_nodes, 2))
+        f = np.zeros((self.n_nodes, d.shape[1]))
         np.add.at(f, self.edges[:, 0], pull)
         np.add.at(f, self.edges[:, 1], -pull)
         if self.bending is not None:
@@ -182,7 +182,8 @@ class Springs:
         return f
 
     def hessian(self, x: np.ndarray) -> sp.csr_matrix:
-        r"""``(2N, 2N)`` sparse Hessian ``d2E/dx2``, degrees of freedom ordered ``x0, y0, x1, ...``.
+        r"""``(dN, dN)`` sparse Hessian ``d2E/dx2``, degrees of freedom ordered ``x0, y0, x1, ...``
+        (``x0, y0, z0, x1, ...`` in 3D).
 
         Each spring adds the block :math:`K = g I + h\, d d^T` with :math:`g = e'/l` and
         :math:`h = (e'' - g)/l^2` at ``+`` on the ``(i,i)``, ``(j,j)`` and ``-`` on the
@@ -198,13 +199,15 @@ class Springs:
             with np.errstate(divide="ignore", invalid="ignore"):
                 h_rest = (self.bond_curvature(l) - g) / (l * l)
             h[nonzero_rest] = h_rest[nonzero_rest]
-        block = g[:, None, None] * np.eye(2) + h[:, None, None] * d[:, :, None] * d[:, None, :]
+        dim = d.shape[1]
+        block = g[:, None, None] * np.eye(dim) + h[:, None, None] * d[:, :, None] * d[:, None, :]
         i, j = self.edges[:, 0], self.edges[:, 1]
-        dof = np.stack([2 * i, 2 * i + 1, 2 * j, 2 * j + 1], axis=1)  # (E, 4)
-        full = np.block([[block, -block], [-block, block]])  # (E, 4, 4)
-        rows = np.repeat(dof, 4, axis=1).ravel()
-        cols = np.tile(dof, (1, 4)).ravel()
-        n = 2 * self.n_nodes
+        axes = np.arange(dim)
+        dof = np.concatenate([dim * i[:, None] + axes, dim * j[:, None] + axes], axis=1)
+        full = np.block([[block, -block], [-block, block]])  # (E, 2d, 2d)
+        rows = np.repeat(dof, 2 * dim, axis=1).ravel()
+        cols = np.tile(dof, (1, 2 * dim)).ravel()
+        n = dim * self.n_nodes
         h = sp.csr_matrix((full.ravel(), (rows, cols)), shape=(n, n))
         if self.bending is not None:
             h = h + self.bending.hessian(x)

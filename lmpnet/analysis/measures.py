@@ -151,6 +151,9 @@ def pore_areas(
             noding), see :mod:`lmpnet.analysis.pores`.
     """
     network, x = configuration(state, positions)
+    if network.dim != 2:
+        raise ParameterError("pore_areas: pores are the faces of a planar drawing; a 3D network "
+                             "has none here (out of scope)")  # fmt: skip
     if network.periodic:
         raise ParameterError("pore_areas: the pores of a periodic network are not measured "
                              "(faces of a drawing on a torus); use a network held at its "

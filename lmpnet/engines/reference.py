@@ -134,7 +134,8 @@ def _direction(h, f, seconds) -> tuple[np.ndarray, float]:
 
 def _newton(springs, interior, x, ftol, max_iterations, seconds):
     """Damped Newton iterations from ``x``; returns (x, energy, iterations, evals, stop)."""
-    dof = np.flatnonzero(np.repeat(interior, 2))  # interior dofs, order x0, y0, x1, ...
+    dim = x.shape[1]
+    dof = np.flatnonzero(np.repeat(interior, dim))  # interior dofs, order x0, y0, x1, ...
     evals = 2  # one energy and one force evaluation below
     e = springs.energy(x)
     f = springs.forces(x)[interior].ravel()
@@ -155,7 +156,7 @@ def _newton(springs, interior, x, ftol, max_iterations, seconds):
         steepest += tau == np.inf
         slope = -float(f @ p)  # dE/da at a = 0, < 0
         noise = ROUNDOFF * abs(e)  # all bond energies are >= 0, so this bounds E's round-off
-        step = p.reshape(-1, 2)
+        step = p.reshape(-1, dim)
         accepted = False
         with _timed(seconds, "line_search"):
             a = 1.0

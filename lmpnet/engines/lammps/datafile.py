@@ -210,7 +210,8 @@ def write_data(
     """Write the LAMMPS data file of ``network`` at ``positions`` with bond ``types``.
 
     The box is the bounding box of ``positions`` padded by one length unit; the input deck uses
-    shrink-wrapped ``s s p`` boundaries, so LAMMPS resets it and no atom can leave it. A
+    shrink-wrapped ``s s p`` boundaries (3D: ``s s s``), so LAMMPS resets it and no atom can
+    leave it. A
     periodic network's box is its cell with its tilt (:func:`periodic_box`; LAMMPS wraps the
     atoms into it and computes each bond between the closest images).
     ``Bond Coeffs`` are written for the harmonic and class2 styles (``bond_style`` must then come
@@ -229,7 +230,8 @@ def write_data(
     else:
         lo, hi = x.min(axis=0) - 1.0, x.max(axis=0) + 1.0
         box = [f"{lo[0]:.17g} {hi[0]:.17g} xlo xhi", f"{lo[1]:.17g} {hi[1]:.17g} ylo yhi",
-               "-0.5 0.5 zlo zhi"]  # fmt: skip
+               f"{lo[2]:.17g} {hi[2]:.17g} zlo zhi" if network.dim == 3
+               else "-0.5 0.5 zlo zhi"]  # fmt: skip
     atom_type = np.where(network.boundary, HELD_TYPE, INTERIOR_TYPE)
     ids = np.arange(1, n + 1)
     atoms = np.column_stack([ids, np.ones(n, dtype=np.int64), atom_type]).astype(np.int64)
@@ -265,7 +267,8 @@ def write_data(
             out.write("\nAngle Coeffs # harmonic\n\n")
             out.write(_rows(table, ["%d", "%.17g", "%.17g"]))
         out.write(f"\nAtoms # {'bond' if bending is None else 'angle'}\n\n")
-        atom_rows = np.column_stack([atoms.astype(float), x, np.zeros(n)])
+        z = () if network.dim == 3 else (np.zeros(n),)  # 2D: z = 0
+        atom_rows = np.column_stack([atoms.astype(float), x, *z])
         out.write(_rows(atom_rows, ["%d", "%d", "%d", "%.17g", "%.17g", "%.17g"]))
         out.write("\nBonds\n\n")
         bonds = np.column_stack([np.arange(1, e + 1), types.of_edge, network.edges + 1])
@@ -281,7 +284,8 @@ def write_data(
 def read_data(path: str | Path) -> dict:
     """Read a data file written by :func:`write_data` back into arrays.
 
-    Returns a dict with ``positions (N, 2)``, ``boundary (N,)``, ``edges (E, 2)`` (0-based, in
+    Returns a dict with ``positions (N, d)`` (``d = 2`` when every z is 0), ``boundary (N,)``,
+    ``edges (E, 2)`` (0-based, in
     bond-ID order), ``bond_type (E,)`` and ``bond_coeffs (T, n)`` (empty for table styles);
     with angles also ``angles (A, 3)`` (0-based ``i, c, j``, in angle-ID order), ``angle_type
     (A,)`` and ``angle_coeffs (T, 2)`` (``K, theta0`` in degrees).
@@ -307,7 +311,7 @@ def read_data(path: str | Path) -> dict:
         coeffs = np.loadtxt(sections["Bond Coeffs"], ndmin=2)
         coeffs = coeffs[np.argsort(coeffs[:, 0])][:, 1:]
     out = {
-        "positions": atoms[:, 3:5],
+        "positions": atoms[:, 3:5] if np.all(atoms[:, 5] == 0) else atoms[:, 3:6],
         "boundary": atoms[:, 2].astype(int) == HELD_TYPE,
         "edges": bonds[:, 2:4] - 1,
         "bond_type": bonds[:, 1],

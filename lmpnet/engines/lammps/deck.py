@@ -22,7 +22,7 @@ from lmpnet.errors import ParameterError
 
 __all__ = ["COMMANDS", "Deck", "render", "template_folder"]
 
-_TOKEN = re.compile(r"^[A-Za-z0-9_.\-]+$")
+_TOKEN = re.compile(r"^[A-Za-z0-9_.\-]+(\[[0-9*]+\])?$")  # a name, or a column c_ID[3]
 
 COMMANDS = frozenset({
     "variable", "units", "dimension", "boundary", "atom_style", "atom_modify", "bond_style",

@@ -214,6 +214,14 @@ def _integer(name, value, lo):
         raise ParameterError(f"{name} = {value!r}; expected an integer >= {lo}")
 
 
+_THERMO = {
+    2: ("c_virial[1]", "c_virial[2]", "c_virial[4]", "lx", "ly"),
+    3: (*(f"c_virial[{i}]" for i in range(1, 7)), "lx", "ly", "lz"),
+}
+"""The thermo columns after ``step pe fnorm fmax``: the virial pressure tensor's components
+(2D: xx, yy, xy; 3D: xx, yy, zz, xy, xz, yz) and the box lengths."""
+
+
 def write_relax_deck(
     folder: str | Path,
     network: Network,
@@ -238,6 +246,11 @@ def write_relax_deck(
             "Springs.of(network, law)"
         )
     folder.mkdir(parents=True, exist_ok=True)
+    dim = network.dim
+
+    def axes(prefix: str) -> tuple[str, ...]:
+        return tuple(prefix + a for a in "xyz"[:dim])
+
     style = options.style_for(springs.law)
     if network.periodic:
         check_closest_images(network, start)
@@ -248,10 +261,11 @@ def write_relax_deck(
     written = {"types": types, "style": style, "table_max": None, "table_error": None}
     deck = Deck().add(
         "setup", version=lmpnet.__version__, kind=network.kind, seed=str(network.seed),
+        dimension=network.dim,
         n_nodes=network.n_nodes, n_edges=network.n_edges, n_types=types.n_types,
         law=springs.law, deck=DECK_FILE,
         atom_style="bond" if springs.bending is None else "angle",
-        boundary=("p", "p", "p") if network.periodic else ("s", "s", "p"),
+        boundary=("p", "p", "p") if network.periodic else ("s", "s", "p" if dim == 2 else "s"),
         bond_style=("table", "spline", options.table_points) if style == "table" else style,
     )  # fmt: skip
     if springs.bending is not None:  # only then: a network without angles pays nothing
@@ -286,7 +300,9 @@ def write_relax_deck(
         written["table_error"] = energy_error_bound(types, r_max, options.table_points)[
             types.of_edge - 1
         ]
-    deck.add("hold", skin=0.3, comm_cutoff=reach, thermo=0)
+    deck.add("hold", skin=0.3, comm_cutoff=reach, thermo=0, thermo_columns=_THERMO[dim])
+    if dim == 2:
+        deck.add("enforce2d")
     if minimize and options.min_style in DAMPED:
         deck.add("timestep", timestep=options.timestep)
     timed = minimize and options.timeout is not None
@@ -301,8 +317,9 @@ def write_relax_deck(
     if timed:
         deck.add("timeout", label="lifted", seconds="off")
     if options.per_bond:
-        deck.add("bond_computes", label="relax")
-    deck.add("output", label="relax", coordinates=("xu", "yu") if network.periodic else ("x", "y"))
+        deck.add("bond_computes", label="relax", vectors=axes("d"), forces=axes("f"))
+    coordinates = ("xu", "yu") if network.periodic else axes("")
+    deck.add("output", label="relax", coordinates=coordinates, forces=axes("f"))
     if options.per_bond:
         deck.add("bond_dump", label="relax")
     (folder / DECK_FILE).write_text(deck.text)
@@ -341,8 +358,8 @@ def _read_outputs(
 ) -> tuple[dict, dict | None]:
     """The atoms dump and (``per_bond``) the bond dump; non-finite values or a table overrun
     (lengths from the dumped positions) are errors."""
-    atoms = read_atoms(folder / "relax.atoms", network.n_nodes)
-    bonds = read_bonds(folder / "relax.bonds", network.edges) if per_bond else None
+    atoms = read_atoms(folder / "relax.atoms", network.n_nodes, network.dim)
+    bonds = read_bonds(folder / "relax.bonds", network.edges, network.dim) if per_bond else None
     checks = [("positions", atoms["positions"])]
     if bonds is not None:
         checks.append(("bond forces", bonds["tensions"]))
@@ -398,8 +415,12 @@ def _read_if_there(path: Path) -> str:
 
 def _lammps_extras(thermo: dict) -> dict:
     """LAMMPS's own virial pressure tensor and box, for the stress cross-check."""
-    pxx, pyy, pxy = (thermo[f"c_virial[{i}]"] for i in (1, 2, 4))
-    return {"pressure": np.array([[pxx, pxy], [pxy, pyy]]), "box": (thermo["Lx"], thermo["Ly"])}
+    p = {i: thermo.get(f"c_virial[{i}]") for i in range(1, 7)}
+    if "Lz" not in thermo:  # 2D: xx, yy, xy
+        pressure = np.array([[p[1], p[4]], [p[4], p[2]]])
+        return {"pressure": pressure, "box": (thermo["Lx"], thermo["Ly"])}
+    pressure = np.array([[p[1], p[4], p[5]], [p[4], p[2], p[6]], [p[5], p[6], p[3]]])
+    return {"pressure": pressure, "box": (thermo["Lx"], thermo["Ly"], thermo["Lz"])}
 
 
 def stable_timestep(springs: Springs, network: Network, positions: np.ndarray) -> float:

@@ -77,9 +77,10 @@ def _read_table(path: Path, header_lines: int, columns: int) -> np.ndarray:
     return values.reshape(expected, columns)
 
 
-def read_atoms(path: str | Path, n_nodes: int) -> dict[str, np.ndarray]:
-    """Positions ``(N, 2)`` and forces ``(N, 2)`` of a ``write_dump ... id type x y fx fy``."""
-    table = _read_table(Path(path), 9, 6)
+def read_atoms(path: str | Path, n_nodes: int, dim: int = 2) -> dict[str, np.ndarray]:
+    """Positions ``(N, d)`` and forces ``(N, d)`` of a ``write_dump ... id type x y fx fy`` (3D:
+    ``x y z fx fy fz``)."""
+    table = _read_table(Path(path), 9, 2 + 2 * dim)
     if len(table) != n_nodes:
         raise LammpsError(f"dump {path} has {len(table)} atoms; the network has {n_nodes}")
     ids = table[:, 0].astype(np.int64)
@@ -87,18 +88,19 @@ def read_atoms(path: str | Path, n_nodes: int) -> dict[str, np.ndarray]:
     if not np.array_equal(ids[order], np.arange(1, n_nodes + 1)):
         raise LammpsError(f"dump {path}: atom IDs are not 1..{n_nodes}")
     table = table[order]
-    return {"positions": table[:, 2:4], "forces": table[:, 4:6]}
+    return {"positions": table[:, 2 : 2 + dim], "forces": table[:, 2 + dim :]}
 
 
-def read_bonds(path: str | Path, edges: np.ndarray) -> dict[str, np.ndarray]:
-    """Per-bond rows of ``batom1 batom2 dist dx dy force fx fy engpot``, aligned with ``edges``.
+def read_bonds(path: str | Path, edges: np.ndarray, dim: int = 2) -> dict[str, np.ndarray]:
+    """Per-bond rows of ``batom1 batom2 dist dx dy force fx fy engpot`` (3D: ``dx dy dz`` and
+    ``fx fy fz``), aligned with ``edges``.
 
-    Returns ``lengths (E,)``, ``vectors (E, 2)`` as ``x[j] - x[i]`` of edge ``(i, j)``,
+    Returns ``lengths (E,)``, ``vectors (E, d)`` as ``x[j] - x[i]`` of edge ``(i, j)``,
     ``tensions (E,)`` (``-force``: LAMMPS's ``force`` is ``-dE/dr``, negative in tension),
-    ``force_vectors (E, 2)``, LAMMPS's force of the spring on node ``i``, and ``energies (E,)``.
+    ``force_vectors (E, d)``, LAMMPS's force of the spring on node ``i``, and ``energies (E,)``.
     Raises :class:`LammpsError` if any bond is missing or repeated.
     """
-    table = _read_table(Path(path), 9, 9)
+    table = _read_table(Path(path), 9, 5 + 2 * dim)
     n_nodes = int(edges.max()) + 1
     a = table[:, 0].astype(np.int64) - 1
     b = table[:, 1].astype(np.int64) - 1
@@ -121,10 +123,11 @@ def read_bonds(path: str | Path, edges: np.ndarray) -> dict[str, np.ndarray]:
     # LAMMPS's dx, dy are x[batom1] - x[batom2]; ours are x[j] - x[i] of edge (i, j).
     same_order = (aligned[:, 0].astype(np.int64) - 1) == edges[:, 0]
     sign = np.where(same_order, -1.0, 1.0)
+    force = 3 + dim  # the column of LAMMPS's force, after dist and the d components
     return {
         "lengths": aligned[:, 2],
-        "vectors": aligned[:, 3:5] * sign[:, None],
-        "tensions": -aligned[:, 5],
-        "force_vectors": aligned[:, 6:8] * -sign[:, None],
-        "energies": aligned[:, 8],
+        "vectors": aligned[:, 3:force] * sign[:, None],
+        "tensions": -aligned[:, force],
+        "force_vectors": aligned[:, force + 1 : force + 1 + dim] * -sign[:, None],
+        "energies": aligned[:, -1],
     }
