@@ -31,6 +31,7 @@ SCRIPTS = {
     "appendix_table": (".md",),
     "rigidity_threshold": (".png", ".md"),
     "bending_stiffness": (".png", ".md"),
+    "three_d_classes": (".png", ".md"),
 }
 
 

@@ -169,3 +169,32 @@ def test_a_periodic_cell_on_two_ranks_agrees_with_the_reference(tmp_path):
     assert abs(run["mu"] - reference.mu) <= run["mu_bound"] + reference.error_bound
     gap = np.linalg.norm(run["x"] - reference.relaxed.positions)
     assert gap <= run["bound"] + reference.relaxed.error_bound
+
+
+THREE_D_DRIVER = textwrap.dedent(
+    """
+    import numpy as np
+    import lmpnet
+    from lmpnet.engines.lammps import parallel
+    from lmpnet.shear import shear_modulus
+
+    network = lmpnet.make_network("IV", seed=2, dim=3, n_nodes=400, side=6.6)
+    modulus = shear_modulus(network, "quartic", "lammps")
+    np.savez(f"three-{parallel.rank()}.npz", mu=modulus.mu, mu_bound=modulus.error_bound,
+             x=modulus.relaxed.positions, bound=modulus.relaxed.error_bound,
+             log=modulus.relaxed.log)
+    """
+)
+
+
+def test_a_3d_network_on_two_ranks_agrees_with_the_reference(tmp_path):
+    _run_driver(tmp_path, THREE_D_DRIVER)
+    ranks = [dict(np.load(tmp_path / f"three-{r}.npz")) for r in (0, 1)]
+    assert "MPI processor grid" in str(ranks[0]["log"])
+    network = lmpnet.make_network("IV", seed=2, dim=3, n_nodes=400, side=6.6)
+    reference = shear_modulus(network, "quartic", "reference")
+    run = ranks[0]
+    assert float(run["mu"]) == float(ranks[1]["mu"])
+    assert abs(run["mu"] - reference.mu) <= run["mu_bound"] + reference.error_bound
+    gap = np.linalg.norm(run["x"] - reference.relaxed.positions)
+    assert gap <= run["bound"] + reference.relaxed.error_bound

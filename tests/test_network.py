@@ -68,7 +68,7 @@ def test_non_finite_positions_are_counted_and_the_first_named():
 
 
 @pytest.mark.parametrize(
-    "shape", [(7, 3), (7,), (7, 2, 1), (14,)], ids=lambda s: "x".join(map(str, s))
+    "shape", [(7, 4), (7,), (7, 2, 1), (14,)], ids=lambda s: "x".join(map(str, s))
 )
 def test_positions_shape(shape):
     with raises(f"positions.shape = {shape}; expected (N, 2)"):
@@ -268,8 +268,8 @@ def test_scalar_per_edge_values_broadcast():
         ((0.0, 0.0, 1.0, 1.0, 2.0), "expected finite (xlo, ylo, xhi, yhi)"),
         ((0.0, 0.0, np.nan, 1.0), "expected finite (xlo, ylo, xhi, yhi)"),
         ((0.0, -np.inf, 1.0, 1.0), "expected finite (xlo, ylo, xhi, yhi)"),
-        ((1.0, 0.0, -1.0, 1.0), "expected xhi > xlo and yhi > ylo"),
-        ((0.0, 1.0, 1.0, 1.0), "expected xhi > xlo and yhi > ylo"),
+        ((1.0, 0.0, -1.0, 1.0), "expected every hi > lo (xlo, ylo, xhi, yhi)"),
+        ((0.0, 1.0, 1.0, 1.0), "expected every hi > lo (xlo, ylo, xhi, yhi)"),
     ],
 )
 def test_bad_cell(cell, message):

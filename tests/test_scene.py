@@ -91,7 +91,7 @@ ERRORS = [
     (SMALL + "[measure]\nquantities = ['lengths']\nranks = true",
      ["unknown key 'measure.ranks'", "allowed: quantities, rank, initial"]),
     (scene_text(network="[network]\nnxx = 8"),
-     ["unknown key 'network.nxx' for class I", "allowed: kind, seed, realizations, nx, ny, dl"]),
+     ["unknown key 'network.nxx' for class I", "allowed: kind, dim, seed, realizations, nx, ny, dl"]),
     (scene_text(network="[network]\nkind = 'I'\ndelete_fraction = 0.1"),
      ["unknown key 'network.delete_fraction' for class I"]),
     (scene_text(network="[network.params]\nnx = 8"), ["unknown key 'network.params'"]),
