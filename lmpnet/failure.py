@@ -46,7 +46,7 @@ from tqdm.auto import tqdm
 from lmpnet.errors import ParameterError
 from lmpnet.network import Network
 from lmpnet.relaxation import Relaxed, relax, sheared_positions
-from lmpnet.shear import _stress_error, stress
+from lmpnet.shear import stress, stress_error
 
 __all__ = [
     "COMPONENTS",
@@ -131,7 +131,7 @@ class Failure:
         stresses: ``(S, d, d)`` stress after each increment's avalanche (module docstring).
         peak_stresses: ``(S, d, d)`` stress of each loaded state before its avalanche.
         stress_error: ``(S,)`` bound on the error of the loaded component of ``stresses``
-            against the exact equilibrium (:func:`lmpnet.shear._stress_error`; NaN for
+            against the exact equilibrium (:func:`lmpnet.shear.stress_error`; NaN for
             non-zero rest lengths).
         energies: ``(S,)`` energy after each avalanche.
         n_springs: ``(S,)`` springs left after each increment.
@@ -326,7 +326,7 @@ def load_to_failure(
             break
         rows["strain"].append(strain)
         rows["stress"].append(stress(state) * area_factor(strain))
-        rows["error"].append(_stress_error(state, component) * area_factor(strain))
+        rows["error"].append(stress_error(state, component) * area_factor(strain))
         rows["energy"].append(state.energy)
         rows["n_springs"].append(network.n_edges)
         rows["spanning"].append(spans(network))

@@ -62,6 +62,7 @@ __all__ = [
     "shear",
     "shear_modulus",
     "stress",
+    "stress_error",
     "stress_strain",
 ]
 
@@ -128,7 +129,7 @@ def lammps_stress(state: Relaxed) -> np.ndarray:
     return -state.extras["lammps"]["pressure"] * box / state.network.area
 
 
-def _stress_error(state: Relaxed, component: tuple[int, int] = (0, 1)) -> float:
+def stress_error(state: Relaxed, component: tuple[int, int] = (0, 1)) -> float:
     r"""Bound on ``|sigma_ab(state) - sigma_ab(exact equilibrium)|`` for zero rest lengths.
 
     ``component`` is ``(a, b)``, by default ``xy``. With ``delta = state.error_bound`` (the
@@ -178,7 +179,7 @@ class ShearModulus:
         relaxed: the unsheared relaxed state.
         sheared: the two sheared states ``(+g, -g)``.
         error_bound: bound on ``|mu - mu_exact-difference|``: the two sheared stresses' error
-            bounds (``_stress_error``: each state's
+            bounds (``stress_error``: each state's
             :attr:`~lmpnet.relaxation.Relaxed.error_bound` propagated to first order, plus the
             second order of the ``c2`` part and the round-off of the stress sum) over ``2 g``.
             NaN if ``lt != 0`` or with bending. For the harmonic law the round-off term
@@ -256,7 +257,7 @@ def shear_modulus(
     s_plus, s_minus = stress(plus, average), stress(minus, average)
     mu = (s_plus[0, 1] - s_minus[0, 1]) / (2.0 * gamma)
     scale = relaxed.network.area / relaxed.bond_lengths.sum() if average != "virial" else 1.0
-    error = sum(_stress_error(s) for s in (plus, minus)) * scale / (2 * gamma)
+    error = sum(stress_error(s) for s in (plus, minus)) * scale / (2 * gamma)
     mu0 = reference_modulus(relaxed.network)
     return ShearModulus(
         mu=float(mu),
