@@ -67,7 +67,7 @@ COMPONENTS = {"shear": (0, 1), "stretch": (1, 1)}
 
 
 def affine_positions(network: Network, positions: np.ndarray, mode: str, strain: float):
-    """``(N, 2)`` ``positions`` deformed by ``strain`` in ``mode`` about the cell's centre."""
+    """``(N, d)`` ``positions`` deformed by ``strain`` in ``mode`` about the cell's centre."""
     if mode == "shear":
         return sheared_positions(network, positions, strain)
     y_c = 0.5 * (network.cell[1] + network.cell[network.dim + 1])
@@ -148,7 +148,8 @@ class Failure:
             spring after every relaxation); ``> 1`` means certified (module docstring). NaN
             where ``delta`` is unknown (non-zero rest lengths).
         relaxations: the number of relaxations.
-        final: the last relaxed state (on the reduced network).
+        final: the last relaxed state (on the reduced network; when every spring broke, the
+            state whose springs then all broke: the last increment's row is then all zero).
     """
 
     network: Network
@@ -202,9 +203,10 @@ class Failure:
 
     def __repr__(self) -> str:
         lost = "not lost" if self.rigidity_lost_at is None else f"lost at {self.rigidity_lost_at:g}"
+        reached = f"{self.strains[-1]:g}" if len(self.strains) else "nothing"
         return (
             f"Failure({self.mode}, threshold {self.threshold:g}, {len(self.strains)} increments "
-            f"to {self.strains[-1]:g}, {len(self.broken)} broken, {len(self.detached)} detached, "
+            f"to {reached}, {len(self.broken)} broken, {len(self.detached)} detached, "
             f"rigidity {lost}, margin {self.margin:.3g})"
         )
 
@@ -266,6 +268,10 @@ def load_to_failure(
         raise ParameterError("load_to_failure: a periodic network has no held faces, so its "
                              "loss of rigidity (spans) is not defined; load a network held at "
                              "its boundary")  # fmt: skip
+    if relaxed.network.n_angles:
+        raise ParameterError("load_to_failure: a bent network (angles) cannot be broken here: a "
+                             "broken spring leaves dangling arms that zero-rest-length springs "
+                             "collapse, where the angle forces diverge")  # fmt: skip
     if relaxed.gamma != 0:
         raise ParameterError(f"relaxed.gamma = {relaxed.gamma!r}; expected an unsheared state")
     options.setdefault("ftol", relaxed.ftol)
@@ -296,11 +302,12 @@ def load_to_failure(
             x[held] = affine_positions(network, network.positions[held], mode, strain)
             state = relax(network, law, engine, positions=x, **options)
             relaxations += 1
-        rows["peak"].append(stress(state) * area_factor(strain))
+        peak = stress(state) * area_factor(strain)
         round_ = 0
         while True:
             stretch = state.bond_lengths / network.l0
-            margin = min(margin, _margin(state, stretch, threshold))
+            decided = _margin(state, stretch, threshold)  # NaN (unknown bound) stays NaN
+            margin = decided if np.isnan(decided) or np.isnan(margin) else min(margin, decided)
             over = stretch > threshold
             if not over.any():
                 break
@@ -322,9 +329,16 @@ def load_to_failure(
             network, nodes, springs = part, nodes[kept_nodes], springs[kept_springs]
             state = relax(network, law, engine, positions=state.positions[kept_nodes], **options)
             relaxations += 1
-        if network is None:  # every spring broke: nothing is left to load
-            break
         rows["strain"].append(strain)
+        rows["peak"].append(peak)
+        if network is None:  # every spring broke: nothing is left, nothing is loaded
+            rows["stress"].append(np.zeros_like(peak))
+            rows["error"].append(0.0)
+            rows["energy"].append(0.0)
+            rows["n_springs"].append(0)
+            rows["spanning"].append(False)
+            lost = strain if lost is None else lost
+            break
         rows["stress"].append(stress(state) * area_factor(strain))
         rows["error"].append(stress_error(state, component) * area_factor(strain))
         rows["energy"].append(state.energy)

@@ -14,8 +14,8 @@ the class I network of seed ``s``):
   ``boundary_layer`` of the cube's faces. The defaults have about the fcc lattice's density
   (``sqrt(2)`` nodes per unit volume) and size.
 
-Default sizes: a 16^3 grid, 2048 fcc nodes (12 288 edges) in a cube of side 10.6, about the
-paper's 2900 nodes; 792 of them on the faces (held).
+Default sizes: a 16^3 grid, 2048 fcc nodes (10 800 edges) in a cube of side 10.6, about the
+paper's 2900 nodes; 676 of them on the faces (held).
 
 Pores have no 3D counterpart here (:func:`lmpnet.analysis.pore_areas` refuses 3D networks);
 bending and periodic cells are 2D only.

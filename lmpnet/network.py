@@ -1,6 +1,6 @@
 """The immutable spring network.
 
-A :class:`Network` is the undeformed ("initial") configuration of a 2D network of springs:
+A :class:`Network` is the undeformed ("initial") configuration of a 2D (or 3D) network of springs:
 node positions, edges, which nodes are held (the boundary), and the per-edge parameters of the
 spring laws of :mod:`lmpnet.springs`. Lengths are in units of the lattice spacing ``l_tri``.
 
@@ -448,16 +448,18 @@ class Network:
     def to_networkx(self, positions: np.ndarray | None = None):
         """The network as a ``networkx.Graph``.
 
-        Nodes carry ``pos`` (a tuple) and ``boundary``; edges carry ``k``, ``l0``,
-        ``rest_length``, ``stiffness_disorder`` and ``index`` (the edge's row in ``edges``).
+        Nodes carry ``pos`` (a tuple of ``d`` coordinates) and ``boundary``; edges carry ``k``,
+        ``l0``, ``rest_length``, ``stiffness_disorder``, ``index`` (the edge's row in
+        ``edges``) and, periodic, ``image`` (its cell shift). Angles are not exported.
         """
         import networkx as nx
 
         x = self.positions if positions is None else self.check_positions(positions)
         graph = nx.Graph(kind=self.kind, seed=self.seed, cell=self.cell)
         for i in range(self.n_nodes):
-            graph.add_node(i, pos=(float(x[i, 0]), float(x[i, 1])), boundary=bool(self.boundary[i]))
+            graph.add_node(i, pos=tuple(map(float, x[i])), boundary=bool(self.boundary[i]))
         for b, (i, j) in enumerate(self.edges.tolist()):
+            image = {} if self.images is None else {"image": tuple(self.images[b].tolist())}
             graph.add_edge(
                 i,
                 j,
@@ -466,6 +468,7 @@ class Network:
                 l0=float(self.l0[b]),
                 rest_length=float(self.rest_length[b]),
                 stiffness_disorder=bool(self.stiffness_disorder[b]),
+                **image,
             )
         return graph
 

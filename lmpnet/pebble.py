@@ -151,9 +151,23 @@ def _ground_frame(boundary_nodes: np.ndarray) -> list[tuple[int, int]]:
     return frame
 
 
-def _check_2d(network: Network) -> None:
+def beyond_the_count(network: Network) -> str | None:
+    """Why the 2D central-force count (pebble game, Maxwell, rigidity matrix) does not apply to
+    ``network``, or None: it must be 2D, held at its boundary (not periodic) and unbent."""
     if network.dim != 2:
-        raise ParameterError(f"the pebble game here is the 2D one; this network is {network.dim}D")
+        return f"the network is {network.dim}D (the count here is 2D)"
+    if network.periodic:
+        return "the network is periodic (the count here needs a held boundary)"
+    if network.n_angles:
+        return f"the network has {network.n_angles} bending angle(s) (central forces only)"
+    return None
+
+
+def check_countable(network: Network, what: str) -> None:
+    """Raise :class:`ParameterError` naming ``what`` if :func:`beyond_the_count` objects."""
+    why = beyond_the_count(network)
+    if why is not None:
+        raise ParameterError(f"{what}: {why}")
 
 
 def pebble_game(
@@ -199,7 +213,7 @@ def pebble_game(
         >>> pebble_game(square).floppy  # one corner held: it turns about it as well
         2
     """
-    _check_2d(network)
+    check_countable(network, "pebble_game")
     t0 = time.perf_counter()
     n = network.n_nodes
     edges = network.edges if edges is None else np.asarray(edges, dtype=np.int64)

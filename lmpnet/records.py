@@ -171,7 +171,8 @@ def record_to_mapping(arrays: Mapping[str, Any], attrs: Mapping[str, Any]) -> di
 
 
 def network_to_record(network: Network) -> tuple[dict[str, Any], dict[str, Any]]:
-    """``(arrays, attrs)`` of a network: every field (``cell`` as a ``(4,)`` array)."""
+    """``(arrays, attrs)`` of a network: every field (``cell`` as a ``(4,)`` array, ``(6,)`` in
+    3D; ``images`` and ``tilt`` only if periodic)."""
     arrays = {name: getattr(network, name) for name in _NETWORK_ARRAYS}
     arrays["cell"] = np.array(network.cell, dtype=float)
     arrays.update({name: getattr(network, name) for name in _NETWORK_ANGLES})
@@ -223,6 +224,8 @@ def relaxed_to_record(
         net_arrays, net_attrs = network_to_record(relaxed.network)
         arrays.update(_prefixed("network", net_arrays))
         attrs.update(_prefixed("network", net_attrs))
+    elif relaxed.network.periodic:  # a sheared periodic state's cell is tilted: keep the tilt
+        attrs["network_tilt"] = relaxed.network.tilt
     return arrays, attrs
 
 
@@ -259,6 +262,8 @@ def record_to_relaxed(
     """
     fields = record_to_arrays(arrays, attrs, network)
     net = fields["network"]
+    if isinstance(net, Network) and "network_tilt" in attrs:
+        net = net.replace(tilt=float(attrs["network_tilt"]))
     if not isinstance(net, Network):
         net = Network(**net)
     simulated = fields["simulated"]
@@ -372,12 +377,12 @@ def stage_network(stage: Mapping[str, Any]) -> Network:
     """
     fields = {name: _need(stage, name, "generate entry") for name in _STAGE_NETWORK}
     cell = stage.get("cell")
-    periodic = {}
-    if "images" in stage:
-        periodic = {"images": stage["images"], "tilt": float(stage["tilt"])}
+    optional = {name: stage[name] for name in _NETWORK_ANGLES if name in stage}  # bent
+    if "images" in stage:  # periodic
+        optional.update(images=stage["images"], tilt=float(stage["tilt"]))
     return Network(**fields, cell=None if cell is None else tuple(float(c) for c in cell),
                    seed=stage.get("seed"), l_tri=float(stage.get("l_tri", 1.0)),
-                   **periodic)  # fmt: skip
+                   **optional)  # fmt: skip
 
 
 _FIT_FIELDS = ("n", "qq_correlation", "ks_statistic", "ks_pvalue", "ad_statistic",

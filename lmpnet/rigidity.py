@@ -52,7 +52,8 @@ import scipy.sparse as sp
 from lmpnet.errors import ConvergenceError, ParameterError
 from lmpnet.generate import reference_modulus
 from lmpnet.network import Network
-from lmpnet.pebble import PebbleGame, pebble_game
+from lmpnet.pebble import PebbleGame, beyond_the_count, check_countable, pebble_game
+from lmpnet.relaxation import sheared_positions
 from lmpnet.springs import Springs
 
 __all__ = [
@@ -94,6 +95,7 @@ def rigidity_matrix(network: Network, positions: np.ndarray | None = None) -> sp
     Raises:
         ParameterError: an edge of zero length (its direction is undefined).
     """
+    check_countable(network, "rigidity_matrix")
     x = _positions(network, positions)
     d = network.bond_vectors(x)
     l = np.linalg.norm(d, axis=1)
@@ -150,6 +152,7 @@ class MaxwellCount:
 
 def maxwell_count(network: Network) -> MaxwellCount:
     """Maxwell's count of ``network`` with its boundary held (see :class:`MaxwellCount`)."""
+    check_countable(network, "maxwell_count")
     n_free = int(network.interior.sum())
     dofs = 2 * n_free
     constraints = int(_active(network).sum())
@@ -222,6 +225,7 @@ def floppy_modes(
     QR, and ``eigsh`` near zero of the Hessian counts a null space of thousands of modes
     poorly.
     """
+    check_countable(network, "floppy_modes")
     free = _free_dofs(network)
     dofs = int(free.sum())
     if dofs > max_dofs:
@@ -313,10 +317,7 @@ class LinearModulus:
 
 def _shear_field(network: Network, x: np.ndarray) -> np.ndarray:
     """``(N, 2)`` affine simple shear per unit strain ``(y - y_c, 0)`` (lmpnet.relaxation)."""
-    y_c = 0.5 * (network.cell[1] + network.cell[3])
-    u = np.zeros_like(x)
-    u[:, 0] = x[:, 1] - y_c
-    return u
+    return sheared_positions(network, x, 1.0) - x
 
 
 def linear_modulus(
@@ -359,6 +360,7 @@ def linear_modulus(
     Raises:
         ConvergenceError: LSMR stopped on its iteration limit.
     """
+    check_countable(network, "linear_modulus")
     t0 = time.perf_counter()
     x = _positions(network, positions)
     springs = Springs.of(network, "harmonic")
@@ -439,6 +441,7 @@ def strain_limit(network: Network, linear: LinearModulus | None = None) -> float
         network: the network, springs at rest at its initial positions.
         linear: its :func:`linear_modulus`, to reuse.
     """
+    check_countable(network, "strain_limit")
     from scipy.sparse.linalg import eigsh
 
     lin = linear_modulus(network) if linear is None else linear
@@ -612,9 +615,7 @@ def rigidity(
         >>> report.floppy_modes, report.spans, report.rigid
         (25, False, False)
     """
-    if network.dim != 2:
-        raise ParameterError(f"rigidity: Maxwell count and pebble game in 2D only; this network "
-                             f"is {network.dim}D")  # fmt: skip
+    check_countable(network, "rigidity")
     x = _positions(network, positions)
     tensed, unstressed = _rest_state(network, x)
     free = pebble_game(network, held=False)
@@ -697,18 +698,10 @@ def classify_modulus(state, mu: float | None = None, *, report: Rigidity | None 
             quoted + "springs neither all in tension nor all at rest: the count does not apply",
             measured,
         )
-    if network.dim != 2:
+    why = beyond_the_count(network)
+    if why is not None:
         return ModulusVerdict(
-            "undetermined",
-            quoted + f"springs not all in tension in {network.dim}D: the count here is 2D only",
-            measured,
-        )
-    if network.n_angles:
-        return ModulusVerdict(
-            "undetermined",
-            quoted + f"springs at rest with {network.n_angles} bending angle(s): the count and "
-            "the pebble game know central forces only",
-            measured,
+            "undetermined", quoted + f"springs not all in tension, and {why}", measured
         )
     if report is None or report.linear is None:
         report = rigidity(network, x, modulus=True)

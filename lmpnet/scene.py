@@ -544,9 +544,20 @@ def _check_together(scene: Scene) -> None:
                                      f"{MEASURES[name].doc.split(':')[0]} is 2D only")  # fmt: skip
         if b.kb > 0:
             raise ParameterError("bending.kb > 0 with network.dim = 3: bending is 2D only")
-    if b.kb > 0 and scene.network.params.get("periodic", False):
-        raise ParameterError("bending.kb > 0 with network.periodic = true: bending is not "
-                             "measured across a periodic cell's sides")  # fmt: skip
+    if scene.network.params.get("periodic", False):
+        if b.kb > 0:
+            raise ParameterError("bending.kb > 0 with network.periodic = true: bending is not "
+                                 "measured across a periodic cell's sides")  # fmt: skip
+        for name, why in (("pores", "pores are faces of a planar drawing, not of a torus"),
+                          ("failure", "a periodic cell has no held faces to lose"),
+                          ("rigidity", "the count needs a held boundary")):  # fmt: skip
+            if name in q:
+                raise ParameterError(f"measure {name!r} with network.periodic = true: {why}")
+    if b.kb > 0:
+        for name, why in (("failure", "broken springs leave arms whose angle forces diverge"),
+                          ("rigidity", "the count is for central forces only")):  # fmt: skip
+            if name in q:
+                raise ParameterError(f"measure {name!r} with bending.kb > 0: {why}")
     if "stress_strain" in q and not scene.shear.gammas:
         raise ParameterError("measure 'stress_strain' needs shear.gammas (a list of strains)")
     if q == ("figures",):
@@ -801,10 +812,12 @@ def _record(r: Relaxed) -> dict[str, Any]:
 def _generate(scene, plan_, seed, state):
     net = state["network"] = build_network(scene, seed)
     names = ("positions", "edges", "boundary", "k", "l0", "rest_length", "stiffness_disorder")
-    periodic = {"images": net.images, "tilt": net.tilt} if net.periodic else {}
+    optional = {"images": net.images, "tilt": net.tilt} if net.periodic else {}
+    if net.n_angles:  # bent: the angles are part of the network
+        optional.update(angles=net.angles, bending_k=net.bending_k, theta0=net.theta0)
     return {"kind": net.kind, "params": dict(net.params), "n_nodes": net.n_nodes,
             "n_edges": net.n_edges, "cell": net.cell, "area": net.area, "seed": net.seed,
-            "l_tri": net.l_tri, **periodic,
+            "l_tri": net.l_tri, **optional,
             **{name: getattr(net, name) for name in names}}  # fmt: skip
 
 

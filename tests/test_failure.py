@@ -8,7 +8,7 @@ from lmpnet.errors import ParameterError
 from lmpnet.failure import affine_positions, load_to_failure, spans
 from lmpnet.generate import make_network
 from lmpnet.network import Network
-from lmpnet.shear import shear, stress
+from lmpnet.shear import shear, stress, stress_error
 
 
 @pytest.fixture(scope="module")
@@ -64,7 +64,7 @@ def test_first_increment_is_lmpnets_simple_shear(lattice):
     run = load_to_failure(relaxed, 10.0, step=0.02, max_strain=0.04, until="max_strain")
     assert len(run.broken) == 0 and len(run.strains) == 3
     sheared = shear(shear(relaxed, 0.02, ftol=1e-10), 0.02)
-    bound = run.stress_error[-1] * 2
+    bound = run.stress_error[-1] + stress_error(sheared)
     assert abs(run.curve[-1] - stress(sheared)[0, 1]) <= bound
     assert run.curve[0] == stress(relaxed)[0, 1]
 
@@ -75,7 +75,8 @@ def test_stretch_is_cauchy_stress_of_the_stretched_cell(lattice):
     x = affine_positions(lattice, relaxed.positions, "stretch", 0.05)
     direct = relax(lattice, "harmonic", "reference", positions=x)
     assert run.component == (1, 1)
-    assert abs(run.curve[-1] - stress(direct)[1, 1] / 1.05) <= 2 * run.stress_error[-1]
+    bound = run.stress_error[-1] + stress_error(direct, (1, 1)) / 1.05
+    assert abs(run.curve[-1] - stress(direct)[1, 1] / 1.05) <= bound
     assert run.curve[-1] > run.curve[0] > 0  # stretching along y pulls harder along y
 
 
@@ -133,3 +134,23 @@ def test_refuses_a_sheared_state(lattice):
     sheared = relax(lattice, "harmonic", "reference", gamma=0.1)
     with pytest.raises(ParameterError, match="gamma"):
         load_to_failure(sheared, 2.0)
+
+
+def test_an_unknown_error_bound_certifies_nothing(lattice):
+    """Non-zero rest lengths: no rigorous bound, so no decision is certified (margin NaN)."""
+    relaxed = relax(lattice.replace(rest_length=0.3), "harmonic", "reference")
+    run = load_to_failure(relaxed, 2.0, step=0.1, max_strain=0.3, until="max_strain")
+    assert np.isnan(run.margin) and not run.certified and np.isnan(run.stress_error).all()
+
+
+def test_every_spring_breaking_ends_the_loading_consistently(lattice):
+    run = load_to_failure(relax(lattice, "harmonic", "reference"), 0.5)  # all stretched past
+    assert len(run.broken) == lattice.n_edges and run.n_springs.tolist() == [0]
+    assert run.stresses.shape == run.peak_stresses.shape == (1, 2, 2)
+    assert np.all(run.stresses == 0) and np.any(run.peak_stresses != 0)
+    assert run.rigidity_lost_at == 0.0 and "rigidity lost at 0" in repr(run)
+
+
+def test_a_bent_network_is_refused(lattice):
+    with pytest.raises(ParameterError, match="bent network"):
+        load_to_failure(relax(lattice.with_bending(0.1), "harmonic", "reference"), 2.0)

@@ -210,3 +210,15 @@ def test_pores_and_failure_refuse_a_periodic_network(periodic):
         pore_areas(periodic)
     with pytest.raises(ParameterError, match="periodic"):
         load_to_failure(relax(periodic, engine="reference"), 2.0)
+
+
+def test_a_stored_sheared_state_keeps_its_tilt(periodic):
+    from lmpnet.records import record_to_relaxed, relaxed_to_record
+
+    sheared = shear(relax(periodic, "harmonic", "reference"), 0.02)
+    back = record_to_relaxed(*relaxed_to_record(sheared, network=False), network=periodic)
+    assert back.network.tilt == sheared.network.tilt != 0
+    np.testing.assert_allclose(back.network.lengths(back.positions), back.bond_lengths,
+                               rtol=1e-14)  # fmt: skip
+    graph = periodic.to_networkx()
+    assert graph.edges[tuple(periodic.edges[0])]["image"] == tuple(periodic.images[0].tolist())

@@ -253,3 +253,22 @@ def test_lammps_modulus_of_a_mechanism_is_tiny_and_called_floppy():
     ref = shear_modulus(net, "harmonic", "reference")
     assert abs(ref.mu) < 1e-10
     assert any("shifted Hessian" in s.stop_reason for s in ref.sheared)
+
+
+@pytest.mark.parametrize(
+    ("network", "why"),
+    [(lmpnet.make_network("I", seed=0, nx=8, ny=8, periodic=True), "periodic"),
+     (lmpnet.make_network("I", seed=0, dim=3, nx=5, ny=5, nz=5), "3D"),
+     (lmpnet.make_network("I", seed=0, nx=8, ny=8).with_bending(0.1), "bending")],
+)  # fmt: skip
+def test_the_count_refuses_what_it_does_not_cover(network, why):
+    """Periodic, 3D and bent networks: every count refuses, naming why; a modulus of such a
+    network at rest is undetermined (the regular periodic lattice at rest is rigid, and the
+    count would have called it floppy)."""
+    for name in ("rigidity", "maxwell_count", "rigidity_matrix", "linear_modulus"):
+        with pytest.raises(lmpnet.ParameterError, match=f"{name}: .*{why}"):
+            getattr(rg, name)(network)
+    with pytest.raises(lmpnet.ParameterError, match=why):
+        pebble_game(network)
+    verdict = rg.classify_modulus(network.replace(rest_length=network.l0))
+    assert verdict.verdict == "undetermined" and why in verdict.reason

@@ -32,6 +32,7 @@ from lmpnet.engines.lammps.engine import LINE_SEARCHES, MIN_STYLES
 from lmpnet.errors import ConvergenceError, ParameterError
 from lmpnet.failure import MODES, UNTIL
 from lmpnet.generate import CLASSES
+from lmpnet.records import stage_network
 from lmpnet.relaxation import STARTS
 from lmpnet.run import summarize
 from lmpnet.scene import (
@@ -88,6 +89,14 @@ ERRORS = [
     (scene_text(bending="kb = 1\nrest = 'straight'"), ["bending.rest = 'straight'"]),
     (scene_text(network="[network]\nnx = 8\nny = 8\nperiodic = true", bending="kb = 1"),
      ["network.periodic = true"]),
+    (scene_text(["pores"], network="[network]\nnx = 8\nny = 8\nperiodic = true"),
+     ["measure 'pores' with network.periodic = true"]),
+    (scene_text(["failure"], network="[network]\nnx = 8\nny = 8\nperiodic = true"),
+     ["measure 'failure' with network.periodic = true"]),
+    (scene_text(["rigidity"], network="[network]\nnx = 8\nny = 8\nperiodic = true"),
+     ["measure 'rigidity' with network.periodic = true"]),
+    (scene_text(["failure"], bending="kb = 1"), ["measure 'failure' with bending.kb > 0"]),
+    (scene_text(["rigidity"], bending="kb = 1"), ["measure 'rigidity' with bending.kb > 0"]),
     (SMALL + "[measure]\nquantities = ['lengths']\nranks = true",
      ["unknown key 'measure.ranks'", "allowed: quantities, rank, initial"]),
     (scene_text(network="[network]\nnxx = 8"),
@@ -584,6 +593,9 @@ def test_bending_is_an_effect_only_with_a_stiffness_and_reaches_the_network():
                                                                    theta0=np.pi)  # fmt: skip
     np.testing.assert_array_equal(net.angles, expected.angles)
     assert np.all(net.theta0 == np.pi) and np.all(net.bending_k == 0.1)
+    stored = stage_network(run_realization(fibres, None, 0)["generate"])  # as a store keeps it
+    np.testing.assert_array_equal(stored.angles, net.angles)
+    np.testing.assert_array_equal(stored.theta0, net.theta0)
     stiff = run_realization(fibres, None, 0)["shear_modulus"]["mu"]
     plain = run_realization(load_scene(scene_text(["modulus"], engine="name = 'reference'")),
                             None, 0)["shear_modulus"]["mu"]  # fmt: skip
