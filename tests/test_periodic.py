@@ -74,21 +74,7 @@ def test_network_checks_images_and_tilt():
     assert back.tilt == 0.5
 
 
-# -- springs and the reference -------------------------------------------------------------------
-
-
-@pytest.mark.parametrize("law", ["harmonic", "quartic"])
-def test_forces_are_minus_the_gradient_across_the_cell(periodic, law):
-    springs = Springs.of(periodic, law)
-    rng = np.random.default_rng(0)
-    x = periodic.positions + 0.1 * rng.normal(size=periodic.positions.shape)
-    step = rng.normal(size=x.shape)
-    h = 1e-6
-    slope = (springs.energy(x + h * step) - springs.energy(x - h * step)) / (2 * h)
-    assert abs(slope + np.sum(springs.forces(x) * step)) < 1e-6 * max(1.0, abs(slope))
-    hv = springs.hessian(x) @ step.ravel()
-    fd = -(springs.forces(x + h * step) - springs.forces(x - h * step)).ravel() / (2 * h)
-    assert np.abs(hv - fd).max() < 1e-5 * np.abs(hv).max()
+# -- the reference (finite differences: tests/test_springs.py) ------------------------------------
 
 
 def test_shift_load_is_the_c2_gradient_beyond_the_laplacian(periodic):

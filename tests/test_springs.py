@@ -124,13 +124,30 @@ def fd_networks():
 FD_CASES = fd_networks()
 
 
+def fd_cells_and_3d():
+    """Periodic (springs across the cell's sides, tilted cell) and 3D networks, both laws."""
+    periodic = lmpnet.make_network("I", seed=3, nx=6, ny=6, periodic=True)
+    wrapped = lmpnet.make_network("IV", seed=3, n_nodes=80, side=9.0, periodic=True)
+    networks = {
+        "periodic-I-tilted": periodic.replace(tilt=1.5),
+        "periodic-IV": wrapped,
+        "3d-I": lmpnet.make_network("I", seed=3, dim=3, nx=4, ny=4, nz=4),
+        "3d-IV": lmpnet.make_network("IV", seed=3, dim=3, n_nodes=80, side=4.0),
+    }
+    laws = ("harmonic", "quartic")
+    return [(f"{name}-{law}", net, law) for name, net in networks.items() for law in laws]
+
+
+FD_ALL = FD_CASES + fd_cells_and_3d()
+
+
 def deformed(network, seed):
     """Positions moved randomly by up to 0.3 (some springs end up compressed below lt = 0.3)."""
     rng = np.random.default_rng(seed)
     return network.positions + rng.uniform(-0.3, 0.3, network.positions.shape)
 
 
-@pytest.mark.parametrize(("name", "network", "law"), FD_CASES, ids=[c[0] for c in FD_CASES])
+@pytest.mark.parametrize(("name", "network", "law"), FD_ALL, ids=[c[0] for c in FD_ALL])
 def test_forces_are_minus_directional_derivative(name, network, law):
     springs = Springs.of(network, law)
     x = deformed(network, 1)
@@ -141,17 +158,17 @@ def test_forces_are_minus_directional_derivative(name, network, law):
     assert -np.sum(f * v) == pytest.approx(slope, rel=FD_RTOL, abs=FD_RTOL * np.abs(f).max())
 
 
-@pytest.mark.parametrize(("name", "network", "law"), FD_CASES, ids=[c[0] for c in FD_CASES])
+@pytest.mark.parametrize(("name", "network", "law"), FD_ALL, ids=[c[0] for c in FD_ALL])
 def test_hessian_is_minus_force_derivative(name, network, law):
     springs = Springs.of(network, law)
     x = deformed(network, 3)
     hessian = springs.hessian(x)
-    assert hessian.shape == (2 * network.n_nodes,) * 2
+    assert hessian.shape == (network.dim * network.n_nodes,) * 2
     for seed in range(3):
         v = np.random.default_rng(seed).normal(size=x.shape)
         v /= np.linalg.norm(v)
         fd = -(springs.forces(x + H * v) - springs.forces(x - H * v)).ravel() / (2 * H)
-        hv = hessian @ v.ravel()  # dofs x0, y0, x1, y1, ... = ravel of (N, 2)
+        hv = hessian @ v.ravel()  # dofs x0, y0, (z0,) x1, ... = ravel of (N, d)
         assert np.linalg.norm(hv - fd) <= FD_RTOL * np.linalg.norm(hv)
 
 
@@ -173,7 +190,7 @@ def test_hessian_symmetric_and_forces_balanced(name, network, law):
     assert abs(torque) <= 4 * EPS * f_scale * np.abs(x).max()
 
 
-@pytest.mark.parametrize(("name", "network", "law"), FD_CASES, ids=[c[0] for c in FD_CASES])
+@pytest.mark.parametrize(("name", "network", "law"), FD_ALL, ids=[c[0] for c in FD_ALL])
 def test_hessian_bound_bounds_the_spectrum(name, network, law):
     springs = Springs.of(network, law)
     x = deformed(network, 5)

@@ -67,21 +67,7 @@ def test_a_3d_network_checks_its_cell_and_refuses_angles():
         net.with_bending(1.0)
 
 
-# -- springs and the reference -------------------------------------------------------------------
-
-
-@pytest.mark.parametrize("law", ["harmonic", "quartic"])
-def test_forces_and_hessian_in_3d(net3, law):
-    springs = Springs.of(net3, law)
-    rng = np.random.default_rng(3)
-    x = net3.positions + 0.1 * rng.normal(size=net3.positions.shape)
-    step = rng.normal(size=x.shape)
-    h = 1e-6
-    slope = (springs.energy(x + h * step) - springs.energy(x - h * step)) / (2 * h)
-    assert abs(slope + np.sum(springs.forces(x) * step)) < 1e-6 * max(1.0, abs(slope))
-    hv = springs.hessian(x) @ step.ravel()
-    fd = -(springs.forces(x + h * step) - springs.forces(x - h * step)).ravel() / (2 * h)
-    assert np.abs(hv - fd).max() < 1e-5 * np.abs(hv).max()
+# -- the reference (finite differences: tests/test_springs.py) ------------------------------------
 
 
 def test_exact_solve_and_newton_agree_in_3d(net3):
