@@ -35,6 +35,7 @@ from lmpnet.network import Network
 __all__ = [
     "CLASSES",
     "LATTICE_MODULUS",
+    "after_class_one",
     "check_parameter",
     "check_seed",
     "delete_edges",
@@ -173,11 +174,17 @@ def length_disorder(
                    images=images)  # fmt: skip
 
 
+def after_class_one(base: Network) -> np.random.Generator:
+    """The random generator of class I network ``base``'s seed, past the draws that moved its
+    nodes: classes II and III draw on from there (2D and 3D)."""
+    rng = np.random.default_rng(base.seed)
+    rng.uniform(size=base.positions.shape)  # replay the draws of class I, then continue
+    return rng
+
+
 def _with_rng(seed: int, nx: int, ny: int, dl: float, periodic: bool = False):
     base = length_disorder(seed, nx=nx, ny=ny, dl=dl, periodic=periodic)
-    rng = np.random.default_rng(seed)
-    rng.uniform(size=base.positions.shape)  # replay the draws of class I, then continue
-    return base, rng
+    return base, after_class_one(base)
 
 
 def stiffness_disorder(

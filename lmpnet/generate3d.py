@@ -26,6 +26,7 @@ from __future__ import annotations
 import numpy as np
 
 from lmpnet.generate import (
+    after_class_one,
     check_parameter,
     check_seed,
     delete_edges,
@@ -96,9 +97,7 @@ def length_disorder(
 
 def _with_rng(seed: int, nx: int, ny: int, nz: int, dl: float):
     base = length_disorder(seed, nx=nx, ny=ny, nz=nz, dl=dl)
-    rng = np.random.default_rng(seed)
-    rng.uniform(size=base.positions.shape)  # replay the draws of class I, then continue
-    return base, rng
+    return base, after_class_one(base)
 
 
 def stiffness_disorder(
