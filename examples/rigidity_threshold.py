@@ -95,14 +95,19 @@ def main(argv=None) -> None:
         return np.array([[r[key] for r in results] for _, results in rows])
 
     z = column("z").mean(axis=1)
+
+    def errorbars(ax, series, style="marker"):
+        """Mean and std over the realizations of each ``(key, label, marker)`` against z."""
+        for key, label, marker in series:
+            values = column(key)
+            ax.errorbar(z, values.mean(axis=1), yerr=values.std(axis=1), capsize=3,
+                        label=label, **{style: marker})  # fmt: skip
+
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.4), layout="constrained")
     ax = axes[0]
-    for key, label, marker in (("mu_ratio", "mu (linear, all springs)", "o"),
-                               ("network_ratio", "network part (edges with a free node)", "s"),
-                               ("held_ratio", "held-held springs", "^")):  # fmt: skip
-        values = column(key)
-        ax.errorbar(z, values.mean(axis=1), yerr=values.std(axis=1), marker=marker, capsize=3,
-                    label=label)  # fmt: skip
+    errorbars(ax, (("mu_ratio", "mu (linear, all springs)", "o"),
+                   ("network_ratio", "network part (edges with a free node)", "s"),
+                   ("held_ratio", "held-held springs", "^")))  # fmt: skip
     lam = [(c[1], c[3].mu / c[2].mu_affine) for c in checks]
     ax.plot([2 * n.n_edges / n.n_nodes for n, _ in lam], [v for _, v in lam], "kx", ms=9,
             label=f"LAMMPS, gamma = {GAMMA:g} (seed {args.seeds[0]})")  # fmt: skip
@@ -110,19 +115,13 @@ def main(argv=None) -> None:
     ax.set_ylabel("shear modulus / affine modulus")
     ax.set_title("linear modulus of the unstressed network")
     ax = axes[1]
-    for key, label, marker in (("floppy_per_node", "floppy modes (pebbles)", "o"),
-                               ("maxwell_per_node", "Maxwell bound", "--")):  # fmt: skip
-        values = column(key)
-        ax.errorbar(z, values.mean(axis=1), yerr=values.std(axis=1), fmt=marker, capsize=3,
-                    label=label)  # fmt: skip
+    errorbars(ax, (("floppy_per_node", "floppy modes (pebbles)", "o"),
+                   ("maxwell_per_node", "Maxwell bound", "--")), style="fmt")  # fmt: skip
     ax.set_ylabel("per node")
     ax.set_title("floppy modes, boundary held")
     ax = axes[2]
-    for key, label, marker in (("largest_cluster", "largest rigid cluster (free)", "o"),
-                               ("ground_cluster", "held boundary's cluster", "s")):  # fmt: skip
-        values = column(key)
-        ax.errorbar(z, values.mean(axis=1), yerr=values.std(axis=1), marker=marker, capsize=3,
-                    label=label)  # fmt: skip
+    errorbars(ax, (("largest_cluster", "largest rigid cluster (free)", "o"),
+                   ("ground_cluster", "held boundary's cluster", "s")))  # fmt: skip
     ax.set_ylabel("fraction of the edges")
     ax.set_title("rigid clusters")
     for ax in axes:
