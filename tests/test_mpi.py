@@ -12,6 +12,7 @@ edges by atom IDs (the parser raises unless every bond appears exactly once).
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 import textwrap
@@ -141,58 +142,38 @@ def test_serial_runs_have_no_communicator():
     assert parallel.on_root(sum, [1, 2]) == 3
 
 
-PERIODIC_DRIVER = textwrap.dedent(
+CELL_DRIVER = textwrap.dedent(
     """
+    import json
+    import sys
     import numpy as np
     import lmpnet
     from lmpnet.engines.lammps import parallel
     from lmpnet.shear import shear_modulus
 
-    network = lmpnet.make_network("III", seed=1, nx=24, ny=24, periodic=True)
+    network = lmpnet.make_network(**json.loads(sys.argv[1]))
     modulus = shear_modulus(network, "quartic", "lammps")
-    np.savez(f"periodic-{parallel.rank()}.npz", mu=modulus.mu, mu_bound=modulus.error_bound,
+    np.savez(f"run-{parallel.rank()}.npz", mu=modulus.mu, mu_bound=modulus.error_bound,
              x=modulus.relaxed.positions, bound=modulus.relaxed.error_bound,
              log=modulus.relaxed.log)
     """
 )
 
 
-def test_a_periodic_cell_on_two_ranks_agrees_with_the_reference(tmp_path):
-    """Bonds across the periodic box's sides are split between the ranks' subdomains."""
-    _run_driver(tmp_path, PERIODIC_DRIVER)
-    ranks = [dict(np.load(tmp_path / f"periodic-{r}.npz")) for r in (0, 1)]
-    assert "2 by 1 by 1 MPI processor grid" in str(ranks[0]["log"])
-    network = lmpnet.make_network("III", seed=1, nx=24, ny=24, periodic=True)
-    reference = shear_modulus(network, "quartic", "reference")
-    run = ranks[0]
-    assert float(run["mu"]) == float(ranks[1]["mu"])
-    assert abs(run["mu"] - reference.mu) <= run["mu_bound"] + reference.error_bound
-    gap = np.linalg.norm(run["x"] - reference.relaxed.positions)
-    assert gap <= run["bound"] + reference.relaxed.error_bound
-
-
-THREE_D_DRIVER = textwrap.dedent(
-    """
-    import numpy as np
-    import lmpnet
-    from lmpnet.engines.lammps import parallel
-    from lmpnet.shear import shear_modulus
-
-    network = lmpnet.make_network("IV", seed=2, dim=3, n_nodes=400, side=6.6)
-    modulus = shear_modulus(network, "quartic", "lammps")
-    np.savez(f"three-{parallel.rank()}.npz", mu=modulus.mu, mu_bound=modulus.error_bound,
-             x=modulus.relaxed.positions, bound=modulus.relaxed.error_bound,
-             log=modulus.relaxed.log)
-    """
-)
-
-
-def test_a_3d_network_on_two_ranks_agrees_with_the_reference(tmp_path):
-    _run_driver(tmp_path, THREE_D_DRIVER)
-    ranks = [dict(np.load(tmp_path / f"three-{r}.npz")) for r in (0, 1)]
-    assert "MPI processor grid" in str(ranks[0]["log"])
-    network = lmpnet.make_network("IV", seed=2, dim=3, n_nodes=400, side=6.6)
-    reference = shear_modulus(network, "quartic", "reference")
+@pytest.mark.parametrize(
+    ("spec", "grid"),
+    [  # bonds across the periodic box's sides are split between the ranks' subdomains
+        ({"kind": "III", "seed": 1, "nx": 24, "ny": 24, "periodic": True},
+         "2 by 1 by 1 MPI processor grid"),
+        ({"kind": "IV", "seed": 2, "dim": 3, "n_nodes": 400, "side": 6.6}, "MPI processor grid"),
+    ],
+    ids=["periodic", "3d"],
+)  # fmt: skip
+def test_a_periodic_or_3d_network_on_two_ranks_agrees_with_the_reference(tmp_path, spec, grid):
+    _run_driver(tmp_path, CELL_DRIVER, json.dumps(spec))
+    ranks = [dict(np.load(tmp_path / f"run-{r}.npz")) for r in (0, 1)]
+    assert grid in str(ranks[0]["log"])
+    reference = shear_modulus(lmpnet.make_network(**spec), "quartic", "reference")
     run = ranks[0]
     assert float(run["mu"]) == float(ranks[1]["mu"])
     assert abs(run["mu"] - reference.mu) <= run["mu_bound"] + reference.error_bound
