@@ -522,6 +522,18 @@ def _toml(value) -> str:
     return json.dumps(value)
 
 
+_NOT_WITH = {
+    "network.dim = 3": {"pores": "pores are faces of a planar drawing: 2D only",
+                        "rigidity": "the pebble game and the count are 2D only"},
+    "network.periodic = true": {"pores": "pores are faces of a planar drawing, not of a torus",
+                                "failure": "a periodic cell has no held faces to lose",
+                                "rigidity": "the count needs a held boundary"},
+    "bending.kb > 0": {"failure": "broken springs leave arms whose angle forces diverge",
+                       "rigidity": "the count is for central forces only"},
+}  # fmt: skip
+"""The measurements a setting rules out, and why (checked before anything runs)."""
+
+
 def _check_together(scene: Scene) -> None:
     """Checks across sections, and the generator's own on the first seed."""
     q = scene.measure.quantities
@@ -537,27 +549,18 @@ def _check_together(scene: Scene) -> None:
     if b.rest == "straight" and b.pairs != "straight":
         raise ParameterError("bending.rest = 'straight' (theta0 = pi) is for bending.pairs = "
                              "'straight' (fibres) only")  # fmt: skip
-    if scene.network.dim == 3:
-        for name in ("pores", "rigidity"):
-            if name in q:
-                raise ParameterError(f"measure {name!r} with network.dim = 3: "
-                                     f"{MEASURES[name].doc.split(':')[0]} is 2D only")  # fmt: skip
-        if b.kb > 0:
-            raise ParameterError("bending.kb > 0 with network.dim = 3: bending is 2D only")
-    if scene.network.params.get("periodic", False):
-        if b.kb > 0:
-            raise ParameterError("bending.kb > 0 with network.periodic = true: bending is not "
-                                 "measured across a periodic cell's sides")  # fmt: skip
-        for name, why in (("pores", "pores are faces of a planar drawing, not of a torus"),
-                          ("failure", "a periodic cell has no held faces to lose"),
-                          ("rigidity", "the count needs a held boundary")):  # fmt: skip
-            if name in q:
-                raise ParameterError(f"measure {name!r} with network.periodic = true: {why}")
-    if b.kb > 0:
-        for name, why in (("failure", "broken springs leave arms whose angle forces diverge"),
-                          ("rigidity", "the count is for central forces only")):  # fmt: skip
-            if name in q:
-                raise ParameterError(f"measure {name!r} with bending.kb > 0: {why}")
+    periodic = scene.network.params.get("periodic", False)
+    if b.kb > 0 and scene.network.dim == 3:
+        raise ParameterError("bending.kb > 0 with network.dim = 3: bending is 2D only")
+    if b.kb > 0 and periodic:
+        raise ParameterError("bending.kb > 0 with network.periodic = true: bending is not "
+                             "measured across a periodic cell's sides")  # fmt: skip
+    settings = {"network.dim = 3": scene.network.dim == 3, "network.periodic = true": periodic,
+                "bending.kb > 0": b.kb > 0}  # fmt: skip
+    for setting, on in settings.items():
+        for name, why in _NOT_WITH[setting].items():
+            if on and name in q:
+                raise ParameterError(f"measure {name!r} with {setting}: {why}")
     if "stress_strain" in q and not scene.shear.gammas:
         raise ParameterError("measure 'stress_strain' needs shear.gammas (a list of strains)")
     if q == ("figures",):
