@@ -33,6 +33,7 @@ FRACTIONS = (0.23, 0.26, 0.28, 0.30, 0.31, 0.32, 0.33, 0.34, 0.36, 0.38, 0.40)
 LAMMPS_FRACTIONS = (0.26, 0.32, 0.38)
 MIN_DEGREE = 3
 GAMMA = 1e-3
+AT_REST = "perturbed"  # springs at rest where they are: the boundary is held there too
 
 
 def measure(net) -> dict:
@@ -68,7 +69,7 @@ def main(argv=None) -> None:
         results = []
         for seed in args.seeds:
             net = _common.network(args, "III", seed=seed, delete_fraction=f,
-                                  min_degree=MIN_DEGREE)  # fmt: skip
+                                  min_degree=MIN_DEGREE, boundary_at=AT_REST)  # fmt: skip
             results.append(measure(net.replace(rest_length=net.l0)))
         rows.append((f, results))
         z = np.mean([r["z"] for r in results])
@@ -79,7 +80,8 @@ def main(argv=None) -> None:
 
     checks = []
     for f in LAMMPS_FRACTIONS:
-        net = _common.network(args, "III", delete_fraction=f, min_degree=MIN_DEGREE)
+        net = _common.network(args, "III", delete_fraction=f, min_degree=MIN_DEGREE,
+                              boundary_at=AT_REST)
         net = net.replace(rest_length=net.l0)
         lin = rg.linear_modulus(net)
         t0 = time.perf_counter()

@@ -1,7 +1,8 @@
 r"""Quasi-static loading to failure: load in increments, break over-stretched springs, repeat.
 
 :func:`load_to_failure` drives a relaxed network through strain increments ``step`` in one of
-two modes, the boundary always held at the affine image of its initial place:
+two modes, the boundary always held at the affine image of where it is held unloaded
+(:attr:`lmpnet.network.Network.start_positions`: the lattice sites of classes I-III):
 
 - ``"shear"``: simple shear, ``x = x0 + gamma (y0 - y_c)``
   (:func:`lmpnet.relaxation.sheared_positions`);
@@ -295,11 +296,11 @@ def load_to_failure(
         if n:  # increment 0 is the relaxed state itself: springs already past break first
             before = strain - step
             # The interior starts from the last state deformed by the increment; the boundary is
-            # put at the affine image of its initial place (no drift from summed increments).
+            # put at the affine image of where it is held (no drift from summed increments).
             increment = step if mode == "shear" else step / (1.0 + before)
             x = affine_positions(network, state.positions, mode, increment)
             held = network.boundary
-            x[held] = affine_positions(network, network.positions[held], mode, strain)
+            x[held] = affine_positions(network, network.start_positions[held], mode, strain)
             state = relax(network, law, engine, positions=x, **options)
             relaxations += 1
         peak = stress(state) * area_factor(strain)

@@ -15,6 +15,13 @@ for bit; classes II and III with seed ``s`` start from the very class I network 
   whose deletion would cut an interior piece off the boundary is then skipped.
 - **IV** (:func:`nearest_neighbour`): uniform random nodes joined to their nearest neighbours.
 
+Where the boundary is held (classes I-III, ``boundary_at``): every node, the boundary's
+included, is perturbed to build the initial network and its ``l0``; by default
+(``"lattice"``) the relaxation holds the boundary nodes at their *unperturbed* lattice sites
+(:attr:`~lmpnet.network.Network.held_positions`), the paper's reading, under which class I
+relaxes back to the regular lattice; ``"perturbed"`` holds them where the perturbation put them.
+Class IV has no lattice: its boundary is held where it is.
+
 ``periodic=True`` (every class) builds the network in a periodic cell instead
 (:class:`~lmpnet.network.Network`'s ``images``): the lattice of ``nx`` by ``ny`` nodes (``ny``
 even) wraps around in both directions in a cell of ``nx`` by ``ny sqrt(3)/2``, every node has
@@ -35,11 +42,16 @@ from lmpnet.network import Network
 __all__ = [
     "CLASSES",
     "LATTICE_MODULUS",
+    "BOUNDARY_AT",
+    "CHOICES",
     "after_class_one",
+    "check_choice",
+    "check_flag",
     "check_parameter",
     "check_seed",
     "delete_edges",
     "generators",
+    "hold_at",
     "length_disorder",
     "make_network",
     "nearest_neighbour",
@@ -60,6 +72,13 @@ of springs stress-free at their initial length: ``(1/V) sum_b k n_x^2 r_y^2`` pe
 ``sqrt(3)/2`` (2D) and 1/2 over ``1/sqrt(2)`` (3D, cube axes along x, y, z)."""
 
 
+BOUNDARY_AT = ("lattice", "perturbed")
+"""Where classes I-III hold their boundary: at its unperturbed lattice sites, or perturbed."""
+
+CHOICES = {"boundary_at": BOUNDARY_AT}
+"""The allowed values of each generator parameter that is a choice among names."""
+
+
 def reference_modulus(network: Network) -> float:
     """``mu0``: :data:`LATTICE_MODULUS` of the network's dimension times its mean ``k``."""
     return float(LATTICE_MODULUS[network.dim] * np.mean(network.k))
@@ -78,6 +97,22 @@ def check_parameter(name: str, value, lo=None, hi=None, integer=False, lo_open=F
     if hi is not None and value > hi:
         raise ParameterError(f"{name} = {value!r}; expected <= {hi}")
     return value
+
+
+def check_choice(name: str, value):
+    """``value`` if it is one of :data:`CHOICES` ``[name]``, else a ParameterError naming both."""
+    allowed = CHOICES[name]
+    if not isinstance(value, str) or value not in allowed:
+        raise ParameterError(f"{name} = {value!r}; expected one of {', '.join(allowed)}")
+    return value
+
+
+def hold_at(lattice: np.ndarray, boundary: np.ndarray, boundary_at: str) -> np.ndarray | None:
+    """The ``held_positions`` of a perturbed lattice: the held nodes' rows of the unperturbed
+    ``lattice`` (``boundary_at = "lattice"``), or None (``"perturbed"``: held where they are)."""
+    if check_choice("boundary_at", boundary_at) == "perturbed":
+        return None
+    return np.array(lattice[boundary])
 
 
 def check_seed(seed):
@@ -148,20 +183,30 @@ def _lattice_cell(nx: int, ny: int) -> tuple[float, float, float, float]:
     return (0.0, 0.0, nx - 0.5, (ny - 1) * ROW_HEIGHT)
 
 
-def _check_periodic(periodic) -> bool:
-    if not isinstance(periodic, (bool, np.bool_)):
-        raise ParameterError(f"periodic = {periodic!r}; expected true or false")
-    return bool(periodic)
+def check_flag(name: str, value) -> bool:
+    if not isinstance(value, (bool, np.bool_)):
+        raise ParameterError(f"{name} = {value!r}; expected true or false")
+    return bool(value)
 
 
 def length_disorder(
-    seed: int, nx: int = 50, ny: int = 58, dl: float = 0.35, periodic: bool = False
+    seed: int,
+    nx: int = 50,
+    ny: int = 58,
+    dl: float = 0.35,
+    periodic: bool = False,
+    boundary_at: str = "lattice",
 ) -> Network:
-    """Class I: the triangular lattice with every node moved uniformly in ``[-dl, dl]^2``."""
+    """Class I: the triangular lattice with every node moved uniformly in ``[-dl, dl]^2``.
+
+    The boundary is held at its lattice sites (``boundary_at = "lattice"``, default) or where
+    the perturbation put it (``"perturbed"``); see the module docstring.
+    """
     seed = check_seed(seed)
     check_parameter("dl", dl, lo=0.0)
-    params = {"nx": nx, "ny": ny, "dl": float(dl)}
-    if _check_periodic(periodic):
+    check_choice("boundary_at", boundary_at)
+    params = {"nx": nx, "ny": ny, "dl": float(dl), "boundary_at": boundary_at}
+    if check_flag("periodic", periodic):
         positions, edges, images = periodic_triangular_lattice(nx, ny)
         boundary = np.arange(nx * ny) == 0
         cell, params["periodic"] = (0.0, 0.0, float(nx), ny * ROW_HEIGHT), True
@@ -169,9 +214,10 @@ def length_disorder(
         positions, edges, boundary = triangular_lattice(nx, ny)
         cell, images = _lattice_cell(nx, ny), None
     rng = np.random.default_rng(seed)
+    held = hold_at(positions, boundary, boundary_at)
     positions = positions + rng.uniform(-dl, dl, size=positions.shape)
     return Network(positions, edges, boundary, cell=cell, kind="I", params=params, seed=seed,
-                   images=images)  # fmt: skip
+                   images=images, held_positions=held)  # fmt: skip
 
 
 def after_class_one(base: Network) -> np.random.Generator:
@@ -182,8 +228,8 @@ def after_class_one(base: Network) -> np.random.Generator:
     return rng
 
 
-def _with_rng(seed: int, nx: int, ny: int, dl: float, periodic: bool = False):
-    base = length_disorder(seed, nx=nx, ny=ny, dl=dl, periodic=periodic)
+def _with_rng(seed: int, nx: int, ny: int, dl: float, periodic: bool, boundary_at: str):
+    base = length_disorder(seed, nx=nx, ny=ny, dl=dl, periodic=periodic, boundary_at=boundary_at)
     return base, after_class_one(base)
 
 
@@ -194,10 +240,11 @@ def stiffness_disorder(
     dl: float = 0.35,
     stiffness_fraction: float = 1.0,
     periodic: bool = False,
+    boundary_at: str = "lattice",
 ) -> Network:
     """Class II: class I with ``round(p E)`` edges (Python's round) drawn at random set to D = 1."""
     check_parameter("stiffness_fraction", stiffness_fraction, lo=0.0, hi=1.0)
-    base, rng = _with_rng(check_seed(seed), nx, ny, dl, periodic)
+    base, rng = _with_rng(check_seed(seed), nx, ny, dl, periodic, boundary_at)
     return switch_stiffness(base, rng, stiffness_fraction)
 
 
@@ -220,6 +267,8 @@ def topological_disorder(
     delete_fraction: float = 0.25,
     min_degree: int = 3,
     periodic: bool = False,
+    boundary_at: str = "lattice",
+    protect_boundary: bool = False,
 ) -> Network:
     """Class III: class I with ``round(f E)`` edges deleted, none pushing a degree below
     ``min_degree``.
@@ -244,6 +293,10 @@ def topological_disorder(
         min_degree: smallest degree a deletion may leave at either node, 1, 2 or 3 (default 3).
             ``params`` records it only when it is not the default, so the paper's networks
             keep their ``params``.
+        periodic, boundary_at: as :func:`length_disorder`.
+        protect_boundary: never delete an edge at a held node (default False; the paper does
+            not say, and its appendix value lies between the two readings). Recorded in
+            ``params`` only when True.
 
     Raises:
         ParameterError: a parameter out of range, or a fraction that cannot be reached (the
@@ -251,8 +304,10 @@ def topological_disorder(
     """
     check_parameter("delete_fraction", delete_fraction, lo=0.0, hi=1.0)
     check_parameter("min_degree", min_degree, lo=1, hi=3, integer=True)
-    base, rng = _with_rng(check_seed(seed), nx, ny, dl, periodic)
-    return delete_edges(base, rng, delete_fraction, min_degree, default_min_degree=3)
+    protect_boundary = check_flag("protect_boundary", protect_boundary)
+    base, rng = _with_rng(check_seed(seed), nx, ny, dl, periodic, boundary_at)
+    return delete_edges(base, rng, delete_fraction, min_degree, default_min_degree=3,
+                        protect_boundary=protect_boundary)  # fmt: skip
 
 
 def delete_edges(
@@ -261,13 +316,16 @@ def delete_edges(
     delete_fraction: float,
     min_degree: int,
     default_min_degree: int,
+    protect_boundary: bool = False,
 ) -> Network:
     """Class III from a class I ``base`` (see :func:`topological_disorder`): edges in ``rng``'s
     order, deleted while both nodes keep degree ``>= min_degree`` and every node its path to
-    the boundary. ``params`` records ``min_degree`` unless it is ``default_min_degree``."""
+    the boundary (and, with ``protect_boundary``, neither node is held). ``params`` records
+    ``min_degree`` unless it is ``default_min_degree``, ``protect_boundary`` when True."""
     seed = base.seed
     target = round(delete_fraction * base.n_edges)
     degree = base.degree.copy()
+    open_ = ~base.boundary if protect_boundary else np.ones(base.n_nodes, dtype=bool)
     keep = np.ones(base.n_edges, dtype=bool)
     held = base.boundary
     neighbours = [set() for _ in range(base.n_nodes)]
@@ -278,7 +336,7 @@ def delete_edges(
     if target:
         for b in rng.permutation(base.n_edges).tolist():
             i, j = base.edges[b].tolist()
-            if degree[i] > min_degree and degree[j] > min_degree:
+            if degree[i] > min_degree and degree[j] > min_degree and open_[i] and open_[j]:
                 neighbours[i].discard(j)
                 neighbours[j].discard(i)
                 if not _still_held(neighbours, held, i, j):
@@ -294,15 +352,18 @@ def delete_edges(
                     break
     if deleted < target:
         why = f" and {refused} deletion(s) refused as they would cut a piece off the boundary"
+        protected = ", protect_boundary = True: no edge at a held node" if protect_boundary else ""
         raise ParameterError(
             f"delete_fraction = {delete_fraction!r} asks for {target} deleted edges, but only "
             f"{deleted} ({deleted / base.n_edges:.4f} of {base.n_edges}) could be deleted while "
             f"every node keeps degree >= {min_degree} (min_degree = {min_degree}"
-            f"{why if refused else ''}; seed {seed})"
+            f"{why if refused else ''}{protected}; seed {seed})"
         )
     params = {**base.params, "delete_fraction": float(delete_fraction)}
     if min_degree != default_min_degree:
         params["min_degree"] = int(min_degree)
+    if protect_boundary:
+        params["protect_boundary"] = True
     return base.keep_edges(keep, kind="III", params=params)
 
 
@@ -365,7 +426,7 @@ def nearest_neighbour(
     check_parameter("boundary_layer", boundary_layer, lo=0.0, hi=side / 2, lo_open=True)
     rng = np.random.default_rng(seed)
     points = rng.uniform(0.0, side, size=(n_nodes, 2))
-    periodic = _check_periodic(periodic)
+    periodic = check_flag("periodic", periodic)
     points, edges = nearest_pairs(points, neighbors, side if periodic else None)
     params = {"n_nodes": n_nodes, "side": float(side), "neighbors": neighbors,
               "boundary_layer": float(boundary_layer)}  # fmt: skip

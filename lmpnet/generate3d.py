@@ -5,7 +5,9 @@ The 3D analogues of :mod:`lmpnet.generate` (lengths in units of the nearest-neig
 the class I network of seed ``s``):
 
 - **I** (:func:`length_disorder`): the fcc lattice (:func:`fcc_lattice`, degree 12 inside), each
-  node moved by ``(dx, dy, dz)`` uniform in ``[-dl, dl]^3``; held: the nodes on the box's faces.
+  node moved by ``(dx, dy, dz)`` uniform in ``[-dl, dl]^3``; held: the nodes on the box's faces,
+  at their unperturbed fcc sites (``boundary_at = "lattice"``, default, as in 2D) or where the
+  perturbation put them (``"perturbed"``).
 - **II** (:func:`stiffness_disorder`): class I with a fraction of the edges at ``D = 1``.
 - **III** (:func:`topological_disorder`): class I with a fraction of the edges deleted, none
   pushing a degree below ``min_degree`` (default 4) nor cutting a piece off the boundary.
@@ -27,9 +29,12 @@ import numpy as np
 
 from lmpnet.generate import (
     after_class_one,
+    check_choice,
+    check_flag,
     check_parameter,
     check_seed,
     delete_edges,
+    hold_at,
     nearest_pairs,
     switch_stiffness,
 )
@@ -82,21 +87,29 @@ def _cell(nx: int, ny: int, nz: int) -> tuple[float, ...]:
 
 
 def length_disorder(
-    seed: int, nx: int = 16, ny: int = 16, nz: int = 16, dl: float = 0.35
+    seed: int,
+    nx: int = 16,
+    ny: int = 16,
+    nz: int = 16,
+    dl: float = 0.35,
+    boundary_at: str = "lattice",
 ) -> Network:
-    """Class I in 3D: the fcc lattice with every node moved uniformly in ``[-dl, dl]^3``."""
+    """Class I in 3D: the fcc lattice with every node moved uniformly in ``[-dl, dl]^3``; the
+    faces held at their lattice sites (``boundary_at = "lattice"``) or perturbed."""
     seed = check_seed(seed)
     check_parameter("dl", dl, lo=0.0)
+    check_choice("boundary_at", boundary_at)
     positions, edges, held = fcc_lattice(nx, ny, nz)
+    sites = hold_at(positions, held, boundary_at)
     rng = np.random.default_rng(seed)
     positions = positions + rng.uniform(-dl, dl, size=positions.shape)
-    params = {"dim": 3, "nx": nx, "ny": ny, "nz": nz, "dl": float(dl)}
+    params = {"dim": 3, "nx": nx, "ny": ny, "nz": nz, "dl": float(dl), "boundary_at": boundary_at}
     return Network(positions, edges, held, cell=_cell(nx, ny, nz), kind="I", params=params,
-                   seed=seed)  # fmt: skip
+                   seed=seed, held_positions=sites)  # fmt: skip
 
 
-def _with_rng(seed: int, nx: int, ny: int, nz: int, dl: float):
-    base = length_disorder(seed, nx=nx, ny=ny, nz=nz, dl=dl)
+def _with_rng(seed: int, nx: int, ny: int, nz: int, dl: float, boundary_at: str):
+    base = length_disorder(seed, nx=nx, ny=ny, nz=nz, dl=dl, boundary_at=boundary_at)
     return base, after_class_one(base)
 
 
@@ -107,10 +120,11 @@ def stiffness_disorder(
     nz: int = 16,
     dl: float = 0.35,
     stiffness_fraction: float = 1.0,
+    boundary_at: str = "lattice",
 ) -> Network:
     """Class II in 3D: class I with ``round(p E)`` edges drawn at random set to D = 1."""
     check_parameter("stiffness_fraction", stiffness_fraction, lo=0.0, hi=1.0)
-    base, rng = _with_rng(check_seed(seed), nx, ny, nz, dl)
+    base, rng = _with_rng(check_seed(seed), nx, ny, nz, dl, boundary_at)
     return switch_stiffness(base, rng, stiffness_fraction)
 
 
@@ -122,14 +136,17 @@ def topological_disorder(
     dl: float = 0.35,
     delete_fraction: float = 0.25,
     min_degree: int = 4,
+    boundary_at: str = "lattice",
+    protect_boundary: bool = False,
 ) -> Network:
     """Class III in 3D: class I with ``round(f E)`` edges deleted, each only while both its
     nodes keep degree ``>= min_degree`` (1 to 6, default 4) and every node its path to the
-    boundary (:func:`lmpnet.generate.delete_edges`, as in 2D)."""
+    boundary (:func:`lmpnet.generate.delete_edges`, as in 2D, ``protect_boundary`` too)."""
     check_parameter("delete_fraction", delete_fraction, lo=0.0, hi=1.0)
     check_parameter("min_degree", min_degree, lo=1, hi=6, integer=True)
-    base, rng = _with_rng(check_seed(seed), nx, ny, nz, dl)
-    return delete_edges(base, rng, delete_fraction, min_degree, default_min_degree=4)
+    base, rng = _with_rng(check_seed(seed), nx, ny, nz, dl, boundary_at)
+    return delete_edges(base, rng, delete_fraction, min_degree, default_min_degree=4,
+                        protect_boundary=check_flag("protect_boundary", protect_boundary))
 
 
 def nearest_neighbour(

@@ -85,6 +85,11 @@ class Network:
         images: ``(E, 2)`` int, the cell shift of each spring's second node (periodic networks,
             module docstring), or None (a network held at its boundary).
         tilt: the cell's tilt ``xy`` (periodic networks; 0 otherwise).
+        held_positions: ``(B, d)`` float, where each held node is held during relaxation
+            (``B`` the number of held nodes, rows in node order), or None: held at
+            ``positions``. The lattice classes hold their boundary at its unperturbed lattice
+            sites (:mod:`lmpnet.generate`, ``boundary_at``) while ``positions`` (and so ``l0``)
+            stay perturbed. :attr:`start_positions` is where a relaxation starts.
 
     Raises:
         NetworkError: (a ``ValueError``) for any inconsistent input; the message names the field,
@@ -108,6 +113,7 @@ class Network:
     theta0: np.ndarray | None = None
     images: np.ndarray | None = None
     tilt: float = 0.0
+    held_positions: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -206,6 +212,7 @@ class Network:
             raise NetworkError(f"l_tri = {self.l_tri!r}; expected a finite length > 0")
 
         _check_held(n, edges, boundary)
+        held_positions = _check_held_positions(self.held_positions, int(boundary.sum()), dim)
         angles, bending_k, theta0 = _check_angles(
             n, edges, positions, self.angles, self.bending_k, self.theta0
         )
@@ -230,6 +237,7 @@ class Network:
         set_(self, "theta0", _frozen(theta0))
         set_(self, "images", None if images is None else _frozen(images))
         set_(self, "tilt", float(self.tilt))
+        set_(self, "held_positions", None if held_positions is None else _frozen(held_positions))
 
     def _check_periodic(self, n_edges: int) -> tuple[np.ndarray | None, np.ndarray | None]:
         """``images`` checked (int64) and the shifts they make, or ``(None, None)``."""
@@ -292,6 +300,15 @@ class Network:
     def shifts(self) -> np.ndarray | None:
         """``(E, 2)`` each spring's image shift ``images @ box`` (periodic), else None."""
         return None if self.images is None else self.images @ self.box
+
+    @property
+    def start_positions(self) -> np.ndarray:
+        """``(N, d)`` where a relaxation starts: ``positions``, with every held node at its
+        :attr:`held_positions` row (a new array)."""
+        x = np.array(self.positions)
+        if self.held_positions is not None:
+            x[self.boundary] = self.held_positions
+        return x
 
     @property
     def degree(self) -> np.ndarray:
@@ -429,6 +446,8 @@ class Network:
         selected["edges"] = index[selected["edges"]]
         if "angles" in selected:
             selected["angles"] = index[selected["angles"]]
+        if self.held_positions is not None:
+            selected["held_positions"] = self.held_positions[keep[self.boundary]]
         return dataclasses.replace(self, positions=self.positions[keep],
                                    boundary=self.boundary[keep], **selected)  # fmt: skip
 
@@ -569,6 +588,21 @@ def _check_angles(n, edges, positions, angles, bending_k, theta0):
         a = _first_bad(bad)
         raise NetworkError(f"theta0[{a}] = {float(theta0[a])!r}; expected radians in [0, pi]")
     return angles, kb, theta0
+
+
+def _check_held_positions(held, n_held: int, dim: int) -> np.ndarray | None:
+    """``held_positions`` as a ``(n_held, dim)`` finite float array, or None."""
+    if held is None:
+        return None
+    held = np.asarray(held, dtype=float)
+    if held.shape != (n_held, dim):
+        raise NetworkError(f"held_positions.shape = {held.shape}; expected ({n_held}, {dim}) "
+                           "(one row per held node, in node order)")  # fmt: skip
+    bad = ~np.isfinite(held).all(axis=1)
+    if bad.any():
+        i = _first_bad(bad)
+        raise NetworkError(f"held_positions[{i}] = {held[i].tolist()} is not finite")
+    return held
 
 
 def _check_held(n: int, edges: np.ndarray, boundary: np.ndarray) -> None:

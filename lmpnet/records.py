@@ -180,6 +180,8 @@ def network_to_record(network: Network) -> tuple[dict[str, Any], dict[str, Any]]
     attrs["params"] = dict(network.params)
     if network.periodic:
         arrays["images"], attrs["tilt"] = network.images, network.tilt
+    if network.held_positions is not None:
+        arrays["held_positions"] = network.held_positions
     return arrays, attrs
 
 
@@ -191,6 +193,7 @@ def _network_fields(arrays: Mapping[str, Any], attrs: Mapping[str, Any]) -> dict
     fields["images"], fields["tilt"] = None, 0.0  # held at its boundary
     if "images" in arrays:  # periodic
         fields["images"], fields["tilt"] = arrays["images"], float(_need(attrs, "tilt", "attr"))
+    fields["held_positions"] = arrays.get("held_positions")  # absent: held at positions
     return fields
 
 
@@ -380,6 +383,8 @@ def stage_network(stage: Mapping[str, Any]) -> Network:
     optional = {name: stage[name] for name in _NETWORK_ANGLES if name in stage}  # bent
     if "images" in stage:  # periodic
         optional.update(images=stage["images"], tilt=float(stage["tilt"]))
+    if "held_positions" in stage:  # held elsewhere than at positions (boundary_at "lattice")
+        optional["held_positions"] = stage["held_positions"]
     return Network(**fields, cell=None if cell is None else tuple(float(c) for c in cell),
                    seed=stage.get("seed"), l_tri=float(stage.get("l_tri", 1.0)),
                    **optional)  # fmt: skip

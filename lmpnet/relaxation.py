@@ -1,7 +1,8 @@
 """Relaxation: one entry point, two engines, one result type.
 
 :func:`relax` moves the interior nodes of a network to the energy minimum of a spring law while
-the boundary nodes are held where the starting positions put them. The engines are
+the boundary nodes are held where the starting positions put them (by default the network's
+``start_positions``: the held nodes at their ``held_positions``). The engines are
 
 - ``"lammps"`` (:mod:`lmpnet.engines.lammps`): LAMMPS ``minimize`` through its Python module;
 - ``"reference"`` (:mod:`lmpnet.engines.reference`): an exact sparse solve (harmonic, zero rest
@@ -255,7 +256,8 @@ def relax(
         law: ``"harmonic"`` or ``"quartic"``.
         engine: ``"lammps"`` or ``"reference"``.
         positions: ``(N, 2)`` starting positions; the boundary is held at these. Default: the
-            network's initial positions.
+            network's :attr:`~lmpnet.network.Network.start_positions` (its initial positions,
+            the held nodes at their ``held_positions``: the lattice sites of classes I-III).
         gamma: simple-shear strain applied to ``positions`` before relaxing (see
             :func:`sheared_positions`); the boundary is held at its sheared place. A periodic
             network's cell is tilted by ``gamma Ly`` as well (the result's ``network`` is the
@@ -296,7 +298,7 @@ def relax(
         raise ParameterError(f"gamma = {gamma!r}; expected a finite strain")
     if start not in STARTS:
         raise ParameterError(f"start = {start!r}; expected one of {', '.join(STARTS)}")
-    x0 = network.positions if positions is None else network.check_positions(positions)
+    x0 = network.start_positions if positions is None else network.check_positions(positions)
     x0 = sheared_positions(network, x0, gamma) if gamma else np.array(x0)
     if gamma and network.periodic:  # a periodic cell is sheared by tilting it
         network = network.replace(tilt=network.tilt + gamma * network.box[1, 1])

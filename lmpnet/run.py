@@ -585,7 +585,8 @@ def write_decks(
         network = build_network(scene, seed)
         springs = Springs.of(network, scene.law.name)
         target = folder / realization_key(seed)
-        write_relax_deck(target, network, springs, network.positions, scene.engine.ftol, options)
+        write_relax_deck(target, network, springs, network.start_positions, scene.engine.ftol,
+                         options)
         written.append(target)
     return written
 

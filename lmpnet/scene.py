@@ -90,7 +90,7 @@ from lmpnet.engines.lammps.engine import LammpsOptions
 from lmpnet.engines.lammps.tables import MAX_TABLE_TYPES
 from lmpnet.errors import ConvergenceError, ParameterError
 from lmpnet.failure import MODES, UNTIL, load_to_failure
-from lmpnet.generate import CLASSES, generators, make_network
+from lmpnet.generate import CHOICES, CLASSES, generators, make_network
 from lmpnet.network import Network
 from lmpnet.relaxation import ENGINES, STARTS, Relaxed, relax
 from lmpnet.shear import AVERAGES, shear_modulus, stress_strain
@@ -215,6 +215,8 @@ def class_parameters(kind: str, dim: int = 2) -> dict[str, inspect.Parameter]:
 
 def _parameter_check(p: inspect.Parameter) -> Check:
     # The type comes from the generator's default; the range is the generator's to check.
+    if isinstance(p.default, str):
+        return Check("choice", CHOICES[p.name])
     if isinstance(p.default, bool):
         return Check("bool")
     return Check("integer") if isinstance(p.default, int) else Check("number")
@@ -818,6 +820,8 @@ def _generate(scene, plan_, seed, state):
     optional = {"images": net.images, "tilt": net.tilt} if net.periodic else {}
     if net.n_angles:  # bent: the angles are part of the network
         optional.update(angles=net.angles, bending_k=net.bending_k, theta0=net.theta0)
+    if net.held_positions is not None:  # held elsewhere than at positions
+        optional["held_positions"] = net.held_positions
     return {"kind": net.kind, "params": dict(net.params), "n_nodes": net.n_nodes,
             "n_edges": net.n_edges, "cell": net.cell, "area": net.area, "seed": net.seed,
             "l_tri": net.l_tri, **optional,

@@ -58,12 +58,14 @@ __all__ = [
     "AVERAGES",
     "ShearModulus",
     "StressStrain",
+    "affine_modulus",
     "lammps_stress",
     "shear",
     "shear_modulus",
     "stress",
     "stress_error",
     "stress_strain",
+    "tension_modulus",
 ]
 
 AVERAGES = ("virial", "length_weighted")
@@ -109,16 +111,13 @@ def stress(state: Relaxed, average: str = "virial") -> np.ndarray:
             with bending, the angle forces of :mod:`lmpnet.bending` at its ``positions``).
         average: ``"virial"`` (over the cell area ``A``) or ``"length_weighted"``.
     """
-    if average not in AVERAGES:
-        raise ParameterError(f"average = {average!r}; expected one of {', '.join(AVERAGES)}")
+    norm = _normalization(state.network, state.bond_lengths, average)
     r = state.bond_vectors
     sigma = np.einsum("b,bi,bj->ij", _tension_over_length(state), r, r)
     bending = Bending.of(state.network)
     if bending is not None:
         sigma = sigma - bending.virial(state.positions)
-    if average == "virial":
-        return sigma / state.network.area
-    return sigma / state.bond_lengths.sum()
+    return sigma / norm
 
 
 def lammps_stress(state: Relaxed) -> np.ndarray:
@@ -271,6 +270,80 @@ def shear_modulus(
         error_bound=float(error),
         verdict=classify_modulus(relaxed, mu) if rigidity else None,
     )
+
+
+def _normalization(network: Network, lengths: np.ndarray, average: str) -> float:
+    """The stress's denominator: the cell area ``A`` (virial) or ``sum_b l_b``."""
+    if average not in AVERAGES:
+        raise ParameterError(f"average = {average!r}; expected one of {', '.join(AVERAGES)}")
+    return network.area if average == "virial" else float(lengths.sum())
+
+
+def _springs_only(network: Network, what: str) -> None:
+    if network.n_angles:
+        raise ParameterError(f"{what}: a bent network's angles carry no tension; this reading "
+                             "is of the springs alone")  # fmt: skip
+
+
+def affine_modulus(
+    network: Network,
+    law: str = "harmonic",
+    positions: np.ndarray | None = None,
+    average: str = "virial",
+) -> float:
+    r"""The affine shear modulus at ``positions`` (default: the initial, unrelaxed network).
+
+    Every node follows the simple shear ``x += gamma y`` and nothing relaxes; with
+    ``sigma_xy = (1/A) sum_b (t_b/l_b) r_x r_y``, ``dr_x/dgamma = r_y`` and
+    ``dl/dgamma = r_x r_y / l``,
+
+    .. math::
+
+        \mu_	ext{aff} = rac{1}{A} \sum_b \Big[rac{t_b}{l_b} r_{y,b}^2
+            + \Big(e''(l_b) - rac{t_b}{l_b}\Big) rac{(r_{x,b} r_{y,b})^2}{l_b^2}\Big]
+
+    (``A`` replaced by ``sum_b l_b`` for ``average = "length_weighted"``). Zero-rest-length
+    harmonic springs: ``(1/A) sum_b c2_b r_{y,b}^2``. 2D springs only (no angles).
+    """
+    from lmpnet.springs import Springs
+
+    _springs_only(network, "affine_modulus")
+    x = network.positions if positions is None else network.check_positions(positions)
+    springs = Springs.of(network, law)
+    r = network.bond_vectors(x)
+    l = np.linalg.norm(r, axis=1)
+    g = springs.tension_over_length(l)
+    xy2 = np.zeros_like(l)
+    np.divide((r[:, 0] * r[:, 1]) ** 2, l * l, out=xy2, where=l > 0)
+    total = np.sum(g * r[:, 1] ** 2 + (springs.bond_curvature(l) - g) * xy2)
+    return float(total / _normalization(network, l, average))
+
+
+def tension_modulus(modulus: ShearModulus, average: str | None = None) -> float:
+    r"""The part of ``modulus.mu`` from the change of the tensions alone (prestress removed).
+
+    ``sigma_xy = (1/A) sum_b t_b (r_x r_y / l)_b``: its derivative is the change of the
+    tensions at fixed geometry plus the tensions times the change of geometry (the prestress
+    term). The first is
+
+    .. math::
+
+        \mu_t = rac{1}{A} \sum_b rac{t_b(+g) - t_b(-g)}{2 g}
+            \Big(rac{r_x r_y}{l}\Big)_b \Big|_	ext{relaxed}
+
+    over the normalization of ``average`` (default ``modulus.average``: ``A``, or ``sum_b l_b``
+    of the relaxed state); ``modulus.mu - mu_t`` is the prestress part. A regular triangular lattice of
+    zero-rest-length springs has ``mu_t = sqrt(3) k / 4 = mu0`` (the modulus of springs
+    stress-free at their length) and a prestress part ``3 mu0``. Springs only (no angles).
+    """
+    relaxed, (plus, minus) = modulus.relaxed, modulus.sheared
+    _springs_only(relaxed.network, "tension_modulus")
+    dt = (plus.bond_forces - minus.bond_forces) / (2.0 * modulus.gamma)
+    r, l = relaxed.bond_vectors, relaxed.bond_lengths
+    geometry = np.zeros_like(l)
+    np.divide(r[:, 0] * r[:, 1], l, out=geometry, where=l > 0)
+    norm = _normalization(relaxed.network, l, average or modulus.average)
+    return float(np.sum(dt * geometry) / norm)
 
 
 @dataclass(frozen=True, eq=False)

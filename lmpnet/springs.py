@@ -146,7 +146,7 @@ class Springs:
         """``(E,)`` curvatures ``d2e/dl2`` (see :func:`spring_curvature`)."""
         return spring_curvature(l, self.c2, self.c4, self.lt)
 
-    def _tension_over_length(self, l: np.ndarray) -> np.ndarray:
+    def tension_over_length(self, l: np.ndarray) -> np.ndarray:
         """``t(l) / l``, exact and finite at ``l = 0`` where ``lt = 0``: ``c2 + c4 l^2``."""
         zero_rest = self.lt == 0
         out = self.c2 + self.c4 * l * l
@@ -173,7 +173,7 @@ class Springs:
         """``(N, 2)`` node forces ``f = -dE/dx``; spring ``(i, j)`` pulls ``i`` by ``+t d / l``."""
         d = self.bond_vectors(x)
         l = np.linalg.norm(d, axis=1)
-        pull = self._tension_over_length(l)[:, None] * d
+        pull = self.tension_over_length(l)[:, None] * d
         f = np.zeros((self.n_nodes, d.shape[1]))
         np.add.at(f, self.edges[:, 0], pull)
         np.add.at(f, self.edges[:, 1], -pull)
@@ -192,7 +192,7 @@ class Springs:
         """
         d = self.bond_vectors(x)
         l = np.linalg.norm(d, axis=1)
-        g = self._tension_over_length(l)
+        g = self.tension_over_length(l)
         h = 2.0 * self.c4.copy()
         nonzero_rest = self.lt != 0
         if nonzero_rest.any():

@@ -41,13 +41,15 @@ def test_lmpnet_files_give_the_relaxed_configuration_exactly(relaxed_runs, kind,
     relaxed, folder = relaxed_runs[kind, law]
     net = relaxed.network
     network, x = read_lammps(folder / "network.data", folder / "relax.atoms")
-    np.testing.assert_array_equal(network.positions, net.positions)  # the data file: initial
+    # The data file holds the start: held nodes at their held positions (lattice sites).
+    np.testing.assert_array_equal(network.positions, net.start_positions)
     np.testing.assert_array_equal(network.edges, net.edges)  # bond-ID order, same orientation
     np.testing.assert_array_equal(network.boundary, net.boundary)
-    np.testing.assert_array_equal(network.l0, net.l0)
+    np.testing.assert_array_equal(network.l0, net.lengths(net.start_positions))
     np.testing.assert_array_equal(x, relaxed.positions)
     np.testing.assert_array_equal(bond_lengths(network, x), bond_lengths(relaxed))
-    np.testing.assert_array_equal(stretches(network, x), stretches(relaxed))
+    # l0 is the initial network's, which a data file of the start cannot carry: pass it.
+    np.testing.assert_array_equal(stretches(network.replace(l0=net.l0), x), stretches(relaxed))
     np.testing.assert_array_equal(degrees(network, x), degrees(relaxed))
     np.testing.assert_array_equal(pore_areas(network, x), pore_areas(relaxed))
 
@@ -55,8 +57,9 @@ def test_lmpnet_files_give_the_relaxed_configuration_exactly(relaxed_runs, kind,
 def test_without_a_dump_the_positions_are_the_data_files(relaxed_runs):
     relaxed, folder = relaxed_runs["I", "harmonic"]
     network, x = read_lammps(folder / "network.data")
-    np.testing.assert_array_equal(x, relaxed.network.positions)
-    np.testing.assert_array_equal(pore_areas(network, x), pore_areas(relaxed.network))
+    start = relaxed.network.start_positions
+    np.testing.assert_array_equal(x, start)
+    np.testing.assert_array_equal(pore_areas(network, x), pore_areas(relaxed.network, start))
 
 
 def _lammps(folder, *commands):
@@ -159,7 +162,7 @@ def test_why_mdanalysis_coordinates_are_not_used(relaxed_runs):
     _lammps(folder, "write_dump all custom ${dir}/lmp3d.dump id type x y z "
                     "modify format float %.17g")  # fmt: skip
     data = MDAnalysis.Universe(str(folder / "network.data"), atom_style="id resid type x y z")
-    x0 = relaxed.network.positions
+    x0 = relaxed.network.start_positions  # what the data file holds
     assert data.atoms.positions.dtype == np.float32
     assert np.all(np.abs(data.atoms.positions[:, :2] - x0) <= 2.0**-24 * np.abs(x0))
     with warnings.catch_warnings():
@@ -172,4 +175,4 @@ def test_why_mdanalysis_coordinates_are_not_used(relaxed_runs):
     header = (folder / "lmp3d.dump").read_text().splitlines()
     lower = [float(header[5].split()[0]), float(header[6].split()[0])]  # xlo, ylo of the box
     np.testing.assert_allclose(shifted, relaxed.positions - lower, rtol=0, atol=1e-5)
-    assert np.abs(shifted - relaxed.positions).max() > 0.1
+    assert np.abs(lower).min() > 100 * 1e-5  # the shift is far above the tolerance above

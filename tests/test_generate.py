@@ -81,7 +81,7 @@ def test_class_i_counts(class_i):
     assert (class_i.n_nodes, class_i.n_edges) == (2900, 8485)
     assert round(mean_degree(class_i), 2) == 5.85
     assert class_i.kind == "I"
-    assert dict(class_i.params) == {"nx": 50, "ny": 58, "dl": 0.35}
+    assert dict(class_i.params) == {"nx": 50, "ny": 58, "dl": 0.35, "boundary_at": "lattice"}
 
 
 def test_lattice_boundary_is_first_and_last_row_and_column(class_i):

@@ -117,7 +117,7 @@ def test_mpiexec_two_ranks_agree_within_the_error_bounds(network, driven, tmp_pa
     x = read_atoms(copy / "relax.atoms", network.n_nodes)["positions"]
     bonds = read_bonds(copy / "relax.bonds", network.edges)  # raises unless all E bonds once
     assert len(bonds["tensions"]) == network.n_edges
-    np.testing.assert_array_equal(x[network.boundary], network.positions[network.boundary])
+    np.testing.assert_array_equal(x[network.boundary], network.start_positions[network.boundary])
 
     springs = Springs.of(network, law)
     force_norm = float(np.linalg.norm(springs.forces(x)[network.interior]))

@@ -27,7 +27,7 @@ def test_harmonic_exact_solve(class_i, harmonic_i):
     assert result.options["method"] == "exact sparse solve"
     assert result.iterations == 1
     x = result.positions
-    np.testing.assert_array_equal(x[net.boundary], net.positions[net.boundary])
+    np.testing.assert_array_equal(x[net.boundary], net.start_positions[net.boundary])
     # The force on node i sums c2 (x_j - x_i): terms of size ~ c2 |x| that cancel. Round-off in
     # the solve and in that sum is a few eps per term, so the 2-norm over the 2M interior dofs
     # is ~ eps sqrt(2M) times the sum of |terms| at a node; allow 10 times that (6e-11 here).
@@ -62,12 +62,18 @@ def test_quartic_newton_converges(kind, params):
     assert result.force_norm <= 1e-10
     assert result.options["method"] == "newton"
     assert result.options["start"] == "harmonic solution"
-    assert 1 <= result.iterations <= 30
-    np.testing.assert_array_equal(result.positions[net.boundary], net.positions[net.boundary])
+    np.testing.assert_array_equal(result.positions[net.boundary], net.start_positions[net.boundary])
     harmonic = lmpnet.relax(net, "harmonic", engine="reference")
     quartic = Springs.of(net, "quartic")
     assert result.energy == pytest.approx(quartic.energy(result.positions), rel=1e-14)
-    assert result.energy < quartic.energy(harmonic.positions)
+    if kind == "I":
+        # Held at its lattice sites, class I relaxes to the regular lattice under any law of
+        # equal springs: the harmonic start is the quartic minimum, and Newton has nothing to do.
+        assert result.iterations == 0
+        np.testing.assert_allclose(result.bond_lengths, 1.0, rtol=0, atol=1e-11)
+    else:
+        assert 1 <= result.iterations <= 30
+        assert result.energy < quartic.energy(harmonic.positions)
 
 
 def test_harmonic_shape_does_not_depend_on_k(class_i, harmonic_i):
@@ -93,20 +99,21 @@ def test_nonzero_rest_length_uses_newton(class_i, law):
     assert result.options["method"] == "newton"
     assert result.options["start"] == "given positions"
     assert result.iterations <= 30
-    np.testing.assert_array_equal(result.positions[net.boundary], net.positions[net.boundary])
+    np.testing.assert_array_equal(result.positions[net.boundary], net.start_positions[net.boundary])
     assert result.energy < Springs.of(net, law).energy(net.positions)
 
 
-def test_max_iterations_not_converged(class_i):
+def test_max_iterations_not_converged():
+    class_ii = lmpnet.make_network("II", seed=1)  # class I's harmonic start is its minimum
     with pytest.warns(RuntimeWarning, match="did not converge"):
         result = lmpnet.relax(
-            class_i, "quartic", engine="reference", max_iterations=1, strict=False
+            class_ii, "quartic", engine="reference", max_iterations=1, strict=False
         )
     assert not result.converged
     assert result.iterations == 1
     assert "max_iterations" in result.stop_reason
     with pytest.raises(ConvergenceError) as info:
-        lmpnet.relax(class_i, "quartic", engine="reference", max_iterations=1, strict=True)
+        lmpnet.relax(class_ii, "quartic", engine="reference", max_iterations=1, strict=True)
     assert info.value.result is not None and not info.value.result.converged
 
 

@@ -18,7 +18,7 @@ def net():
 
 @pytest.mark.parametrize("engine", ["lammps", "reference"])
 def test_start_positions_set_where_the_boundary_is_held(net, engine):
-    start = net.positions + np.array([0.3, -0.2])  # a rigid translation of everything
+    start = net.start_positions + np.array([0.3, -0.2])  # a rigid translation of everything
     moved = lmpnet.relax(net, "harmonic", engine, positions=start)
     plain = lmpnet.relax(net, "harmonic", engine)
     np.testing.assert_array_equal(moved.positions[net.boundary], start[net.boundary])
@@ -30,7 +30,7 @@ def test_start_positions_set_where_the_boundary_is_held(net, engine):
 def test_gamma_shears_the_start(net):
     result = lmpnet.relax(net, "harmonic", gamma=0.1)
     assert result.gamma == 0.1
-    expected = sheared_positions(net, net.positions, 0.1)
+    expected = sheared_positions(net, net.start_positions, 0.1)
     np.testing.assert_allclose(result.positions[net.boundary], expected[net.boundary], atol=1e-14)
 
 

@@ -22,7 +22,8 @@ from lmpnet.springs import Springs
 
 
 def unstressed(network: lmpnet.Network) -> lmpnet.Network:
-    return network.replace(rest_length=network.l0)
+    # At rest where it is: springs at their initial lengths, the boundary held there too.
+    return network.replace(rest_length=network.l0, held_positions=None)
 
 
 def generic(network: lmpnet.Network, seed: int, scale: float = 0.05) -> np.ndarray:

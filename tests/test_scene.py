@@ -31,7 +31,7 @@ from lmpnet.engines.lammps.deck import COMMANDS
 from lmpnet.engines.lammps.engine import LINE_SEARCHES, MIN_STYLES
 from lmpnet.errors import ConvergenceError, ParameterError
 from lmpnet.failure import MODES, UNTIL
-from lmpnet.generate import CLASSES
+from lmpnet.generate import BOUNDARY_AT, CLASSES
 from lmpnet.records import stage_network
 from lmpnet.relaxation import STARTS
 from lmpnet.run import summarize
@@ -223,7 +223,7 @@ def test_the_string_keys_are_those_expected():
     expected = {"network.kind", "law.name", "law.D", "engine.name", "engine.min_style",
                 "engine.line", "engine.bond_style", "engine.start", "shear.average",
                 "failure.mode", "failure.until", "law.rest_length", "bending.pairs",
-                "bending.rest",
+                "bending.rest", "network.boundary_at",
                 "measure.quantities"}  # fmt: skip
     assert set(STRING_KEYS) == expected
 
@@ -268,7 +268,7 @@ def test_injection_through_numbers_and_keys_fails(no_lammps, text, key):
 FIXED_NAMES = {*CLASSES, *LAWS, "class", "l0", "1", "lammps", "reference", *MIN_STYLES,
                *LINE_SEARCHES, *(s for styles in LAMMPS_STYLES.values() for s in styles),
                *AVERAGES, *MEASURES, *STARTS, *MODES, *UNTIL, *PAIRS,
-               "initial", "straight"}  # fmt: skip
+               *BOUNDARY_AT, "initial", "straight"}  # fmt: skip
 
 
 def _strings(value):
@@ -440,7 +440,9 @@ def test_stress_strain_and_initial_samples():
 
 
 def test_a_realization_that_does_not_converge_names_seed_and_stage():
-    text = scene_text(law="name = 'quartic'", engine="name = 'reference'\nmax_iterations = 0")
+    # Class II: class I held at its lattice sites starts at its minimum (nothing to iterate).
+    text = scene_text(network=SMALL.replace("kind = 'I'", "kind = 'II'"), law="name = 'quartic'",
+                      engine="name = 'reference'\nmax_iterations = 0")  # fmt: skip
     with pytest.raises(ConvergenceError, match="seed 5, stage relax"):
         run_realization(load_scene(text), None, seed=5)
 
@@ -557,7 +559,8 @@ def test_springs_at_rest_rigidity_measure_and_the_modulus_verdict():
     on the initial network; the modulus of a floppy network says so, in the summary too."""
     from lmpnet.rigidity import rigidity
 
-    network = "[network]\nkind = 'III'\nnx = 14\nny = 14\ndelete_fraction = 0.36"
+    network = ("[network]\nkind = 'III'\nnx = 14\nny = 14\ndelete_fraction = 0.36\n"
+               "boundary_at = 'perturbed'")
     engine = "name = 'reference'\nstrict = false\nmax_iterations = 200"
     text = scene_text(["rigidity", "modulus"], network=network, law="rest_length = 'l0'",
                       engine=engine)  # fmt: skip
