@@ -21,7 +21,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from lmpnet.analysis import Ranking, rank
+from lmpnet.analysis import Ranking, rank, spread_problem
 from lmpnet.ensemble import relax_ensemble
 from lmpnet.generate import make_network
 
@@ -104,8 +104,12 @@ def split_collapsed(sample: np.ndarray, tol: float = COLLAPSED) -> tuple[np.ndar
     return sample[keep], int((~keep).sum())
 
 
-def rank_with_collapsed(rankings: dict, label: str, sample: np.ndarray) -> Ranking:
+def rank_with_collapsed(rankings: dict, label: str, sample: np.ndarray) -> Ranking | None:
     """Rank ``sample`` under ``label``; if some values are collapsed, rank them out as well.
+
+    A constant sample (class I's relaxed lengths and pores: the regular lattice) is not ranked:
+    ``rankings[label]`` is then the reason (:func:`lmpnet.analysis.spread_problem`), and None
+    is returned.
 
     A point mass at (almost) 0 is no part of any of the four laws: exact zeros exclude the
     lognormal (lmpnet skips it), ties at the minimum make the exponential and uniform
@@ -113,6 +117,10 @@ def rank_with_collapsed(rankings: dict, label: str, sample: np.ndarray) -> Ranki
     ranking, ``"<label>, without the k collapsed"``, is made of the values above
     :data:`COLLAPSED`; both are reported. Returns the second when made, else the first.
     """
+    why = spread_problem(sample, label)
+    if why:
+        rankings[label] = why
+        return None
     ranking = rankings[label] = rank(sample)
     kept, collapsed = split_collapsed(sample)
     if collapsed:
@@ -120,6 +128,15 @@ def rank_with_collapsed(rankings: dict, label: str, sample: np.ndarray) -> Ranki
             kept
         )
     return ranking
+
+
+def constant_panel(ax, title: str, why: str) -> None:
+    """An axes that says why its sample has no law to show (a constant sample)."""
+    ax.set_title(title)
+    ax.text(0.5, 0.5, why.replace(": ", ":\n", 1), ha="center", va="center", wrap=True,
+            transform=ax.transAxes, fontsize=9)  # fmt: skip
+    ax.set_xticks([])
+    ax.set_yticks([])
 
 
 def _number(value: float) -> float | str:
@@ -168,6 +185,9 @@ def write_verdicts(
     lines = [f"# {title}", "", f"{args.realizations} realization(s) ({seeds}), {mode} size, "
              "LAMMPS engine; samples pooled over realizations.", *notes]  # fmt: skip
     for label, ranking in rankings.items():
+        if isinstance(ranking, str):  # a constant sample, not ranked
+            lines += ["", f"## {label}: not ranked", "", ranking + "."]
+            continue
         star = " (every law rejected: the best is only the least bad)" * ranking.all_rejected
         lines += ["", f"## {label}: best {ranking.best}{star}", "", ranking.table()]
     (args.out / f"{name}.md").write_text("\n".join(lines) + "\n")
@@ -178,12 +198,15 @@ def write_verdicts(
         "quick": args.quick,
         "engine": "lammps",
         "notes": list(notes),
-        "rankings": {label: ranking_record(r) for label, r in rankings.items()},
+        "rankings": {
+            label: {"unranked": r} if isinstance(r, str) else ranking_record(r)
+            for label, r in rankings.items()
+        },
     }
     (args.out / f"{name}.json").write_text(json.dumps(record, indent=1) + "\n")
     print(f"wrote {args.out / name}.md and .json")
     for label, ranking in rankings.items():
-        print(f"  {label}: {ranking.summary()}")
+        print(f"  {label}: {ranking if isinstance(ranking, str) else ranking.summary()}")
 
 
 def finish(args: argparse.Namespace) -> float:

@@ -29,6 +29,9 @@ def panel(ax, args, kind, name, fractions, law, rankings: dict) -> None:
         runs = _common.ensemble(args, kind, **{name: fraction})
         sample = pooled(bond_lengths, runs)
         ranking = _common.rank_with_collapsed(rankings, f"{kind}, {name} = {fraction:.0%}", sample)
+        if ranking is None:  # p = 0 is class I: the regular lattice, every length l_tri
+            print(f"  {fraction:.0%}: not drawn, every relaxed length = {sample.mean():.12g}")
+            continue
         # Collapsed bonds (length ~0, a few in class III) are no part of a lognormal: the QQ is
         # drawn on the others, and says so (the rankings are made with and without them).
         kept, collapsed = _common.split_collapsed(sample)
@@ -39,7 +42,8 @@ def panel(ax, args, kind, name, fractions, law, rankings: dict) -> None:
             f"(5 %: {fit.ad_critical:.2f}); best {ranking.best}"
             + (f"; {collapsed} collapsed left out" if collapsed else "")
         )
-    plot.qq(ax, fits, labels=labels, colors=colours, legend_below=True,
+    plot.qq(ax, fits, labels=labels, colors=colours[len(fractions) - len(fits):],
+            legend_below=True,
             xlabel=f"{law} quantile / l_tri", ylabel="relaxed bond length / l_tri")  # fmt: skip
 
 

@@ -28,6 +28,10 @@ def main(argv=None) -> None:
     for ax, kind in zip(axes.flat, KINDS, strict=True):
         sample = pooled(bond_lengths, _common.ensemble(args, kind))
         ranking = _common.rank_with_collapsed(rankings, _common.LABELS[kind], sample)
+        if ranking is None:  # class I: the regular lattice, every length l_tri
+            _common.constant_panel(ax, f"class {_common.LABELS[kind]}: n = {sample.size}",
+                                   rankings[_common.LABELS[kind]])  # fmt: skip
+            continue
         collapsed = sample.size - ranking.n
         note = f", {collapsed} collapsed bonds left out" if collapsed else ""
         plot.law_panel(ax, ranking, unit=" / l_tri",

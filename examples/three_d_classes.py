@@ -39,7 +39,8 @@ def main(argv=None) -> None:
     for i, kind in enumerate(KINDS):
         states = _common.ensemble(args, kind, **size(args, kind))
         lengths = np.concatenate([analysis.bond_lengths(s) for s in states])
-        ranking = analysis.rank(lengths)
+        constant = analysis.spread_problem(lengths)  # class I: the regular fcc lattice
+        ranking = None if constant else analysis.rank(lengths)
         ratio = np.mean([s.bond_lengths.mean() / s.network.lengths().mean() for s in states])
         moduli = {
             law: modulus_sweep(
@@ -48,8 +49,9 @@ def main(argv=None) -> None:
             for law in LAWS
         }
         color = plot.CLASS_COLORS[kind]
+        best = "every length 1 (the lattice)" if constant else f"best {ranking.best}"
         left.hist(lengths, bins=80, histtype="step", density=True, color=color,
-                  label=f"{kind}: best {ranking.best}")  # fmt: skip
+                  label=f"{kind}: {best}")  # fmt: skip
         for j, (law, sweep) in enumerate(moduli.items()):
             right.errorbar(i + (j - 0.5) * 0.2, sweep.mean[0], yerr=sweep.std[0], color=color,
                            fmt="o" if j == 0 else "s", mfc=color if j == 0 else "white",
@@ -59,9 +61,11 @@ def main(argv=None) -> None:
             f"| {kind} | {net.n_nodes} | {net.n_edges} | {2 * net.n_edges / net.n_nodes:.2f} "
             f"| {ratio:.4f} | {moduli['harmonic'].mean[0]:.3f} ± {moduli['harmonic'].std[0]:.3f} "
             f"| {moduli['quartic'].mean[0]:.3f} ± {moduli['quartic'].std[0]:.3f} "
-            f"| {ranking.best} (A² {ranking.best_fit.ad_statistic:.4g}, QQ r "
-            f"{ranking.best_fit.qq_correlation:.4f}; next {ranking.laws[1]}) |"
-        )
+            + (f"| none: every length {lengths.mean():.12g} (max deviation "
+               f"{np.abs(lengths - 1).max():.1e}) |" if constant else
+               f"| {ranking.best} (A² {ranking.best_fit.ad_statistic:.4g}, QQ r "
+               f"{ranking.best_fit.qq_correlation:.4f}; next {ranking.laws[1]}) |")
+        )  # fmt: skip
     left.set_xlabel("relaxed bond length / l (linear springs)")
     left.set_ylabel("density")
     left.legend(fontsize=8, frameon=False)

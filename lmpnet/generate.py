@@ -40,10 +40,10 @@ from lmpnet.errors import ParameterError
 from lmpnet.network import Network
 
 __all__ = [
-    "CLASSES",
-    "LATTICE_MODULUS",
     "BOUNDARY_AT",
     "CHOICES",
+    "CLASSES",
+    "LATTICE_MODULUS",
     "after_class_one",
     "check_choice",
     "check_flag",

@@ -106,7 +106,8 @@ def summarize(scene: Scene, plan: Plan | None, results: Sequence[Mapping]) -> di
         (``strains``, ``curve`` one row per realization, NaN past its end,
         ``rigidity_lost_at`` and ``n_broken`` per realization, ``lost_mean``, ``lost_std`` over
         those that lost rigidity); ``rank[measure][sample]`` a
-        :class:`~lmpnet.analysis.Ranking`;
+        :class:`~lmpnet.analysis.Ranking`, and ``unranked[measure][sample]`` why a sample that
+        is constant was not ranked (:func:`lmpnet.analysis.spread_problem`);
         ``statistics_table`` the ensemble ``row`` and its markdown ``table``. Standard
         deviations have ``ddof = 1`` (NaN for one realization), as in
         :func:`lmpnet.statistics.ensemble_statistics`.
@@ -138,8 +139,14 @@ def summarize(scene: Scene, plan: Plan | None, results: Sequence[Mapping]) -> di
                                                   for r in results])  # fmt: skip
         out["pool"] = pool
     if "rank" in stages:
-        out["rank"] = {m: {key: analysis.rank(sample) for key, sample in out["pool"][m].items()}
-                       for m in ("lengths", "stretches", "pores") if m in out["pool"]}  # fmt: skip
+        samples = {m: out["pool"][m] for m in ("lengths", "stretches", "pores") if m in out["pool"]}
+        constant = {m: {key: why for key, x in pool.items()
+                        if (why := analysis.spread_problem(x, f"{m} ({key})"))}
+                    for m, pool in samples.items()}  # fmt: skip
+        out["rank"] = {m: {key: analysis.rank(x) for key, x in pool.items()
+                           if key not in constant[m]} for m, pool in samples.items()}  # fmt: skip
+        if any(constant.values()):  # e.g. class I's relaxed lengths: the regular lattice
+            out["unranked"] = {m: why for m, why in constant.items() if why}
     if "statistics_table" in stages:
         # statistics.ensemble_statistics's mean and std, from the rows the realizations kept.
         rows = [r["statistics"] for r in results]
@@ -253,6 +260,8 @@ def _summary_lines(summary: Mapping[str, Any]) -> list[str]:
         for sample, ranking in samples.items():
             lines.append(f"  {measure} ({sample}): best law {ranking.best} (order "
                          f"{', '.join(ranking.laws)}; n = {ranking.n})")  # fmt: skip
+    for samples in summary.get("unranked", {}).values():
+        lines += [f"  not ranked: {why}" for why in samples.values()]
     if "statistics_table" in summary:
         lines += ["", summary["statistics_table"]["table"]]
     return lines
@@ -591,6 +600,10 @@ def write_decks(
     return written
 
 
+def _rankable(sample: np.ndarray) -> bool:
+    return sample.size >= analysis.MIN_SAMPLE and analysis.spread_problem(sample) is None
+
+
 def _sample(results, measure: str, sample: str):
     if results and measure in results[0] and sample in results[0][measure]:
         return np.concatenate([r[measure][sample] for r in results])
@@ -676,7 +689,7 @@ def draw_figures(store: Store | str | os.PathLike, folder: str | os.PathLike) ->
         plot.histogram(ax, np.concatenate([analysis.stretches(n, x) for n, x in pairs]),
                        xlabel="stretch l1 / l0")  # fmt: skip
         save(fig, "stretches.png")
-    if relaxed and lengths["relaxed"].size >= analysis.MIN_SAMPLE:
+    if relaxed and _rankable(lengths["relaxed"]):
         fig, ax = axes(size=(6.4, 6.4))
         plot.law_panel(ax, lengths["relaxed"], unit=" / l_tri", title=title + ": relaxed lengths")
         save(fig, "qq_lengths.png")
@@ -687,7 +700,7 @@ def draw_figures(store: Store | str | os.PathLike, folder: str | os.PathLike) ->
         fig, ax = axes()
         plot.pore_distribution(ax, pores)
         save(fig, "pores.png")
-        if "relaxed" in pores and pores["relaxed"].size >= analysis.MIN_SAMPLE:
+        if "relaxed" in pores and _rankable(pores["relaxed"]):
             fig, ax = axes(size=(6.4, 6.4))
             plot.law_panel(ax, pores["relaxed"], log=True, unit=" / A0",
                            title=title + ": relaxed pore areas")  # fmt: skip

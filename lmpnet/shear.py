@@ -332,9 +332,9 @@ def tension_modulus(modulus: ShearModulus, average: str | None = None) -> float:
             \Big(rac{r_x r_y}{l}\Big)_b \Big|_	ext{relaxed}
 
     over the normalization of ``average`` (default ``modulus.average``: ``A``, or ``sum_b l_b``
-    of the relaxed state); ``modulus.mu - mu_t`` is the prestress part. A regular triangular lattice of
-    zero-rest-length springs has ``mu_t = sqrt(3) k / 4 = mu0`` (the modulus of springs
-    stress-free at their length) and a prestress part ``3 mu0``. Springs only (no angles).
+    of the relaxed state); ``modulus.mu - mu_t`` is the prestress part. A regular triangular
+    lattice of zero-rest-length springs has ``mu_t = sqrt(3) k / 4 = mu0`` (the modulus of
+    springs stress-free at their length) and a prestress part ``3 mu0``. Springs only.
     """
     relaxed, (plus, minus) = modulus.relaxed, modulus.sheared
     _springs_only(relaxed.network, "tension_modulus")

@@ -17,6 +17,7 @@ from lmpnet.analysis.fits import (
     goodness_of_fit,
     qq,
     rank,
+    spread_problem,
 )
 from lmpnet.errors import ParameterError
 
@@ -166,12 +167,15 @@ def test_ranking_skips_lognormal_for_non_positive_data():
     [
         (np.arange(MIN_SAMPLE - 1.0), "19 value.s.; at least 20"),
         ([], "0 value.s.; at least 20"),
-        (np.full(100, 1.0), r"constant \(all 100 values = 1.0\)"),
+        (np.full(100, 1.0), r"constant \(all 100 values = 1.0 to within 0,"),
+        # Round-off around one value (class I relaxed to the lattice) is no spread either.
+        (1.0 + 1e-12 * np.random.default_rng(0).standard_normal(100),
+         r"constant \(all 100 values = 1.0000000000\d* to within [0-9.e-]+, relative"),
         (np.r_[np.arange(50.0), np.nan], r"1 non-finite value.s. \(first: sample\[50\] = nan\)"),
         (np.r_[np.arange(50.0), np.inf, -np.inf], "2 non-finite"),
         (np.ones((30, 2)), r"sample.shape = \(30, 2\); expected a 1D sample"),
     ],
-    ids=["tiny", "empty", "constant", "nan", "inf", "2d"],
+    ids=["tiny", "empty", "constant", "round-off", "nan", "inf", "2d"],
 )
 def test_bad_samples_raise_naming_the_problem(bad, message):
     with pytest.raises(ParameterError, match=message):
@@ -196,3 +200,14 @@ def test_bad_laws():
 def test_docstring_examples():
     result = doctest.testmod(lmpnet.analysis.fits, raise_on_error=False)
     assert result.attempted > 0 and result.failed == 0
+
+
+def test_a_spread_just_above_round_off_is_ranked():
+    """The constant-sample rule is relative (CONSTANT_RTOL = 1e-8 of the largest value): a
+    spread 100 times above it is a sample, 100 times below it is not."""
+    from lmpnet.analysis.fits import CONSTANT_RTOL
+
+    noise = np.random.default_rng(1).standard_normal(200)
+    assert spread_problem(5.0 + 5.0 * 100 * CONSTANT_RTOL * noise) is None
+    assert rank(5.0 + 5.0 * 100 * CONSTANT_RTOL * noise).best == "normal"
+    assert "is constant" in spread_problem(5.0 + 5.0 * 0.01 * CONSTANT_RTOL * noise)

@@ -74,9 +74,8 @@ def test_relaxed_positions_match_reference(networks, reference, kind, law):
     assert np.isfinite(bound)
     error = np.linalg.norm(result.positions - ref.positions)
     assert error <= bound, f"{error:.3g} > bound {bound:.3g}"
-    np.testing.assert_array_equal(
-        result.positions[networks[kind].boundary], networks[kind].start_positions[networks[kind].boundary]
-    )
+    held = networks[kind].boundary
+    np.testing.assert_array_equal(result.positions[held], networks[kind].start_positions[held])
     # Energy: E(x) - E(x*) <= |F|^2 / (2 mu) for a strongly convex energy.
     mu = result.springs.convexity(networks[kind].interior)
     assert result.energy - ref.energy <= (

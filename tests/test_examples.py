@@ -61,6 +61,9 @@ def test_quick_run_writes_its_files(name, tmp_path, monkeypatch, capsys):
         record = json.loads((tmp_path / f"{name}.json").read_text())
         assert record["quick"] and record["realizations"] == 2 and record["engine"] == "lammps"
         for ranking in record["rankings"].values():
+            if "unranked" in ranking:  # a constant sample (class I's lengths: the lattice)
+                assert "is constant" in ranking["unranked"]
+                continue
             fits = ranking["fits"]
             assert ranking["best"] == fits[0]["law"]
             assert {"qq_r", "ks_D", "ad_A2", "ad_critical_5pct"} <= set(fits[0])

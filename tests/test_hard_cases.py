@@ -281,7 +281,8 @@ def test_contrast_restarts_keep_the_boundary_and_their_folders(tmp_path):
         data = read_data(folder / "network.data")
         # Every restart holds the boundary exactly where it was, and starts where the best
         # attempt so far ended.
-        np.testing.assert_array_equal(data["positions"][net.boundary], net.start_positions[net.boundary])
+        held = net.boundary
+        np.testing.assert_array_equal(data["positions"][held], net.start_positions[held])
         assert np.array_equal(data["positions"], net.start_positions) is (n == 1)
         assert f"min_style       {attempt['min_style']}" in (folder / "relax.lmp").read_text()
     assert result.log.count("Minimization stats") == len(attempts)

@@ -22,6 +22,7 @@ from lmpnet.analysis.fits import (
     goodness_of_fit,
     qq,
     rank,
+    spread_problem,
 )
 from lmpnet.analysis.lammps_io import ATOM_STYLE, read_lammps
 from lmpnet.analysis.measures import (
@@ -63,5 +64,6 @@ __all__ = [
     "qq",
     "rank",
     "read_lammps",
+    "spread_problem",
     "stretches",
 ]

@@ -70,6 +70,7 @@ __all__ = [
     "goodness_of_fit",
     "qq",
     "rank",
+    "spread_problem",
 ]
 
 LAWS = ("normal", "lognormal", "exponential", "uniform")
@@ -77,6 +78,12 @@ LAWS = ("normal", "lognormal", "exponential", "uniform")
 
 MIN_SAMPLE = 20
 """Fewest values accepted: below this a QQ plot or a goodness-of-fit figure means nothing."""
+
+CONSTANT_RTOL = 1e-8
+"""A sample whose spread ``max - min`` is at most this times its largest ``|value|`` is constant:
+its spread is the round-off of a relaxation (``ftol = 1e-10`` leaves node errors ~1e-8), not a
+distribution. Class I held at its lattice sites relaxes to the regular lattice: every length
+1 ``l_tri`` to ~1e-12."""
 
 PLOTTING_POSITIONS = "(i - 0.5) / n"
 """The plotting positions ``p_i`` of the QQ data (Hazen), ``i = 1..n``."""
@@ -123,12 +130,22 @@ def check_sample(sample, name: str = "sample") -> np.ndarray:
             f"{name} has {int(bad.sum())} non-finite value(s) "
             f"(first: {name}[{i}] = {float(x[i])}); expected finite values"
         )
-    if x.min() == x.max():
-        raise ParameterError(
-            f"{name} is constant (all {x.size} values = {float(x[0])!r}): no law with a spread "
-            "can be fitted to it"
-        )
+    problem = spread_problem(x, name)
+    if problem:
+        raise ParameterError(problem)
     return x
+
+
+def spread_problem(sample, name: str = "sample") -> str | None:
+    """Why the finite 1D ``sample`` is constant (to :data:`CONSTANT_RTOL`), or None if it has a
+    spread a law can be fitted to."""
+    x = np.asarray(sample, dtype=float)
+    spread, scale = float(np.ptp(x)), float(np.abs(x).max())
+    if spread > CONSTANT_RTOL * scale:
+        return None
+    return (f"{name} is constant (all {x.size} values = {float(x[0])!r} to within "
+            f"{spread:.2g}, relative {spread / scale if scale else 0.0:.2g} <= {CONSTANT_RTOL:g}): "
+            "no law with a spread can be fitted to it")  # fmt: skip
 
 
 def _domain_problem(law: str, x: np.ndarray) -> str | None:
