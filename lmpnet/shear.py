@@ -204,6 +204,13 @@ class ShearModulus:
         """``mu / mu0``."""
         return self.mu / self.mu0
 
+    def difference(self, average: str) -> float:
+        """The central difference of ``sigma_xy`` of the same sheared states under another
+        stress definition (``"virial"`` or ``"length_weighted"``); ``difference(self.average)``
+        is ``mu``."""
+        plus, minus = (stress(state, average)[0, 1] for state in self.sheared)
+        return float((plus - minus) / (2 * self.gamma))
+
     @property
     def floppy(self) -> bool:
         """The network is floppy: ``mu`` is what the held boundary carries, not a bulk modulus."""

@@ -32,7 +32,10 @@ SCRIPTS = {
     "rigidity_threshold": (".png", ".md"),
     "bending_stiffness": (".png", ".md"),
     "three_d_classes": (".png", ".md"),
+    "reproduction": (),
 }
+FILES = {"reproduction": ("REPRODUCTION.md", "reproduction.json")}
+"""Scripts whose files are not named after them."""
 
 
 def load(name: str, monkeypatch):
@@ -52,7 +55,7 @@ def test_every_script_is_tested():
 def test_quick_run_writes_its_files(name, tmp_path, monkeypatch, capsys):
     load(name, monkeypatch).main(["--quick", "--out", str(tmp_path), "--processes", "1"])
     written = sorted(p.name for p in tmp_path.iterdir())
-    assert written == sorted(name + suffix for suffix in SCRIPTS[name])
+    assert written == sorted(FILES.get(name, [name + suffix for suffix in SCRIPTS[name]]))
     if ".png" in SCRIPTS[name]:
         assert (tmp_path / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     out = capsys.readouterr().out
