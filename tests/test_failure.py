@@ -72,7 +72,10 @@ def test_first_increment_is_lmpnets_simple_shear(lattice):
 def test_stretch_is_cauchy_stress_of_the_stretched_cell(lattice):
     relaxed = relax(lattice, "harmonic", "reference")
     run = load_to_failure(relaxed, 10.0, step=0.05, max_strain=0.05, mode="stretch")
-    x = affine_positions(lattice, relaxed.positions, "stretch", 0.05)
+    # The stretch written from the geometry: about the middle of the 14 rows, y_c = 6.5 sqrt(3)/2.
+    y_c = 6.5 * np.sqrt(3.0) / 2.0
+    x = relaxed.positions.copy()
+    x[:, 1] = y_c + 1.05 * (x[:, 1] - y_c)
     direct = relax(lattice, "harmonic", "reference", positions=x)
     assert run.component == (1, 1)
     bound = run.stress_error[-1] + stress_error(direct, (1, 1)) / 1.05
@@ -154,3 +157,55 @@ def test_every_spring_breaking_ends_the_loading_consistently(lattice):
 def test_a_bent_network_is_refused(lattice):
     with pytest.raises(ParameterError, match="bent network"):
         load_to_failure(relax(lattice.with_bending(0.1), "harmonic", "reference"), 2.0)
+
+
+def test_margin_is_reached_on_a_stopped_tripod_whose_decision_is_wrong():
+    """The certification margin, valid and tight, on a case with a known answer.
+
+    A tripod (tests/test_shear.py: one free node at the centre of three held nodes at distance
+    l = 0.5, at 90, 210 and 330 degrees, quartic, k = 1) sheared by g = 2e-3. Newton stopped at
+    its start (max_iterations = 0, the harmonic solution) is off the minimum by e along x, with
+    |e| = error_bound / (1 + 2 l^2) (the isotropic Hessian, derived in test_shear.py). Spring 2
+    (at 330 degrees, direction (sqrt(3)/2, -1/2)) is then too short by (sqrt(3)/2) |e|. With D =
+    l0 the springs do not depend on l0, so l0 can put the threshold (2) halfway between its
+    stopped and its exact length: the stopped state keeps it, the exact minimum breaks it. The
+    margin must say the decision is not certified, and it is the gap (sqrt(3)/4) |e| over
+    2 error_bound: sqrt(3) / (8 (1 + 2 l^2)) = 0.144, up to the O(g) anisotropy (1 %)."""
+    l, gamma, threshold = 0.5, 2e-3, 2.0
+    angles = np.radians([90.0, 210.0, 330.0])
+    x = np.vstack([[0.0, 0.0], l * np.column_stack([np.cos(angles), np.sin(angles)])])
+    x[:, 0] += gamma * x[:, 1]
+    held = np.array([False, True, True, True])
+    tripod = Network(x, [[0, 1], [0, 2], [0, 3]], held)
+    with pytest.warns(RuntimeWarning, match="did not converge"):
+        stopped = relax(tripod, "quartic", "reference", max_iterations=0, strict=False)
+    exact = relax(tripod, "quartic", "reference", ftol=1e-14)
+    short, long_ = stopped.bond_lengths[2], exact.bond_lengths[2]
+    assert long_ - short == pytest.approx(np.sqrt(3) / 2 * np.linalg.norm(
+        stopped.positions[0] - exact.positions[0]), rel=1e-2)  # fmt: skip
+    l0 = stopped.bond_lengths.copy()  # springs 0 and 1 at stretch 1, far from the threshold
+    l0[2] = 0.5 * (short + long_) / threshold
+    net = tripod.replace(l0=l0)
+    with pytest.warns(RuntimeWarning, match="did not converge"):
+        stopped = relax(net, "quartic", "reference", max_iterations=0, strict=False)
+    run = load_to_failure(stopped, threshold, step=0.01, max_strain=0.01, until="max_strain")
+    truth = load_to_failure(relax(net, "quartic", "reference", ftol=1e-14), threshold, step=0.01,
+                            max_strain=0.01, until="max_strain")  # fmt: skip
+    assert truth.certified and truth.broken.tolist() == [2] and truth.broken_strain[0] == 0.0
+    assert 0.0 not in run.broken_strain  # the stopped state decided wrongly at strain 0...
+    assert not run.certified  # ...and the margin says so
+    expected = np.sqrt(3.0) / (8.0 * (1.0 + 2.0 * l**2))
+    assert run.margin == pytest.approx(expected, rel=1e-2)
+
+
+def test_affine_maps_are_about_the_cells_centre():
+    """Written from the geometry: a 3 x 2 rectangle from (10, 20) to (13, 22), centre row
+    y_c = 21. Shear by 0.1 moves x by 0.1 (y - 21); stretch by 0.5 moves y to 21 + 1.5 (y - 21)."""
+    x = np.array([[10.0, 20.0], [13.0, 20.0], [13.0, 22.0], [10.0, 22.0], [11.0, 21.5]])
+    net = Network(x, [[0, 4], [1, 4], [2, 4], [3, 4]], np.array([True] * 4 + [False]))
+    sheared = affine_positions(net, x, "shear", 0.1)
+    np.testing.assert_allclose(sheared, [[9.9, 20], [12.9, 20], [13.1, 22], [10.1, 22],
+                                         [11.05, 21.5]], rtol=0, atol=1e-14)  # fmt: skip
+    stretched = affine_positions(net, x, "stretch", 0.5)
+    np.testing.assert_allclose(stretched, [[10, 19.5], [13, 19.5], [13, 22.5], [10, 22.5],
+                                           [11, 21.75]], rtol=0, atol=1e-14)  # fmt: skip

@@ -182,3 +182,87 @@ def test_modulus_grows_with_bending_stiffness_and_kb_zero_is_the_plain_path():
     moduli = [shear_modulus(base.with_bending(kb), "harmonic", "reference").mu
               for kb in (1e-3, 1e-2, 1e-1, 1.0)]  # fmt: skip
     assert plain.mu < moduli[0] < moduli[1] < moduli[2] < moduli[3]
+
+
+# -- the bounds on a stress and on a modulus: valid, and tight -----------------------------------
+#
+# A tripod: one free node at the centre of three held nodes at distance l, at 90, 210 and 330
+# degrees (k = 1, D = l0: c2 = c4 = 1). By symmetry the centre is the equilibrium of both laws,
+# and there the quartic Hessian is isotropic: each spring adds (c2 + c4 l^2) I + 2 c4 r r^T and
+# sum r r^T = (3 l^2 / 2) I, so H = 3 (c2 + 2 c4 l^2) I, while error_bound divides by the c2
+# Laplacian's 3 c2. An error e therefore has |e| = |F| / (3 (c2 + 2 c4 l^2)) and the bound
+# |F| / (3 c2) is reached up to the factor c2 / (c2 + 2 c4 l^2) = 1 / (1 + 2 l^2).
+# Sheared by +-g, the harmonic solution (Newton's start: max_iterations = 0 stops there) is the
+# affine image of the centre, and the quartic minimum lies a distance O(g l^3) from it along x (a
+# mirror x -> -x maps the +g tripod onto the -g one: the x error is odd in g, the y error even
+# and O(g^2)). d sigma_xy / dx_free is along x too (sum_b r_x r_y r_b = (-3/4) l^3 e_x), so the
+# first-order stress error |grad sigma| |e| reaches stress_error's first-order term
+# |grad sigma| error_bound up to the same 1 / (1 + 2 l^2), and the +g and -g errors have opposite
+# signs: the modulus's bound (their sum over 2g) is reached by the same factor. Everything else
+# (second order, anisotropy once sheared) is O(g) relative: 1e-3 measured at g = 1e-3; 1 % is
+# allowed.
+
+TRIPOD_L = 0.5
+TRIPOD_RATIO = 1.0 / (1.0 + 2.0 * TRIPOD_L**2)  # 2/3
+
+
+def _tripod(l=TRIPOD_L):
+    angles = np.radians([90.0, 210.0, 330.0])
+    x = np.vstack([[0.0, 0.0], l * np.column_stack([np.cos(angles), np.sin(angles)])])
+    return lmpnet.Network(x, [[0, 1], [0, 2], [0, 3]], np.array([False, True, True, True]))
+
+
+def _sigma_xy(net, x):
+    """The quartic virial stress written out: (1/A) sum_b (c2 + c4 l^2) r_x r_y, c2 = c4 = 1,
+    A the bounding box of the held nodes (sqrt(3) l by 3 l / 2)."""
+    r = x[net.edges[:, 1]] - x[net.edges[:, 0]]
+    area = np.sqrt(3.0) * TRIPOD_L * 1.5 * TRIPOD_L
+    return float(np.sum((1.0 + (r**2).sum(axis=1)) * r[:, 0] * r[:, 1]) / area)
+
+
+def _stopped_and_exact_moduli(gamma):
+    net = _tripod()
+    with pytest.warns(RuntimeWarning, match="did not converge"):
+        stopped = shear_modulus(net, "quartic", "reference", gamma=gamma, max_iterations=0,
+                                strict=False, rigidity=False)  # fmt: skip
+    exact = shear_modulus(net, "quartic", "reference", gamma=gamma, ftol=1e-14, rigidity=False)
+    return net, stopped, exact
+
+
+def test_stress_error_is_reached_on_the_tripod_and_valid():
+    from lmpnet.shear import stress_error
+
+    net, stopped, exact = _stopped_and_exact_moduli(1e-3)
+    assert net.area == pytest.approx(np.sqrt(3.0) * TRIPOD_L * 1.5 * TRIPOD_L, rel=1e-15)
+    for state, truth in zip(stopped.sheared, exact.sheared, strict=True):
+        assert truth.error_bound < 1e-9 * state.error_bound  # Newton to ftol 1e-14: the minimum
+        error = abs(_sigma_xy(net, state.positions) - _sigma_xy(net, truth.positions))
+        bound = stress_error(state)
+        assert error <= bound
+        assert error / bound >= 0.99 * TRIPOD_RATIO
+        # The positions' bound is reached by the same factor.
+        distance = np.linalg.norm(state.positions - truth.positions)
+        assert distance / state.error_bound >= 0.99 * TRIPOD_RATIO
+
+
+def test_modulus_error_bound_is_reached_on_the_tripod_and_valid():
+    _, stopped, exact = _stopped_and_exact_moduli(1e-3)
+    error = abs(stopped.mu - exact.mu)
+    assert exact.error_bound < 1e-9 * stopped.error_bound
+    assert error <= stopped.error_bound
+    assert error / stopped.error_bound >= 0.99 * TRIPOD_RATIO
+
+
+# -- the start of a shear -------------------------------------------------------------------------
+
+
+def test_a_shear_starts_from_the_affine_image_of_the_whole_state():
+    """Zero-rest harmonic springs: the affine image of an equilibrium is an equilibrium (each
+    interior force becomes F_x + g F_y, F_y, since the Laplacian's rows sum to zero), so a shear
+    of a state relaxed to 1e-11 starts with |F| <= (1 + g) 1e-11, below ftol = 1e-10, and one
+    LAMMPS iteration is enough, however large g. A start that sheared only the held boundary
+    would leave the interior O(g) out of balance."""
+    relaxed = lmpnet.relax(lmpnet.make_network("I", seed=2, nx=20, ny=20), "harmonic", ftol=1e-11)
+    for gamma in (0.05, -0.5):
+        sheared = shear(relaxed, gamma, ftol=1e-10, maxiter=1, recover=False)
+        assert sheared.converged and sheared.iterations <= 1
