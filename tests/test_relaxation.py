@@ -10,7 +10,6 @@ import pytest
 import lmpnet
 from lmpnet.generate import triangular_lattice
 from lmpnet.network import Network
-from lmpnet.springs import Springs
 
 
 @pytest.fixture(scope="module")
