@@ -196,3 +196,70 @@ def test_bad_laws():
 def test_docstring_examples():
     result = doctest.testmod(lmpnet.analysis.fits, raise_on_error=False)
     assert result.attempted > 0 and result.failed == 0
+
+
+# -- the 5 % critical values and the ranking rule, against scipy's own routines --------------------
+
+
+def _scipy_anderson(y, dist):
+    """``scipy.stats.anderson``: (A^2, 5 % critical value). scipy rounds its critical values to
+    3 decimals (``around(..., 3)``), hence the 5e-4 tolerance below."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FutureWarning)  # scipy >= 1.17 asks for a p-value method
+        result = stats.anderson(y, dist)
+    assert result.significance_level[2] == 5.0
+    return float(result.statistic), float(result.critical_values[2])
+
+
+def _scipy_cases(x):
+    """Each law's (A^2, 5 % critical value) computed by scipy on the case of the module
+    docstring: x and log x against the normal, the n - 1 spacings against the exponential, and
+    the n - 2 interior points, rescaled by the extremes, against the fully specified uniform
+    (``scipy.stats.goodness_of_fit``'s A^2; asymptotic 5 % point 2.492, D'Agostino & Stephens
+    table 4.2)."""
+    xs = np.sort(x)
+    cases = {"normal": _scipy_anderson(xs, "norm"), "exponential": _scipy_anderson(xs[1:] - xs[0],
+             "expon")}  # fmt: skip
+    if xs[0] > 0:
+        cases["lognormal"] = _scipy_anderson(np.log(xs), "norm")
+    u = stats.goodness_of_fit(stats.uniform, xs[1:-1], statistic="ad", n_mc_samples=1, rng=0,
+                              known_params={"loc": xs[0], "scale": xs[-1] - xs[0]})  # fmt: skip
+    cases["uniform"] = (float(u.statistic), 2.492)
+    return cases
+
+
+@pytest.mark.parametrize("n", [20, 25, 60, 300, 3000])
+@pytest.mark.parametrize("law", LAWS)
+def test_ad_statistic_and_critical_value_are_scipys(law, n):
+    x = sample(law, 0, seed=n)
+    fit = goodness_of_fit(x, law)
+    a2, critical = _scipy_cases(x)[law]
+    assert fit.ad_statistic == pytest.approx(a2, rel=1e-10)
+    assert abs(fit.ad_critical - critical) <= 5e-4 + 1e-12
+
+
+def test_ranking_follows_the_excess_where_the_statistic_would_not():
+    """At n = 60 the laws' critical values differ (0.73 for the normal, 1.31 for the exponential,
+    2.49 for the uniform), so ordering by A^2 and by A^2 - A^2(5 %) disagree on some samples.
+    The documented rule (CRITERION) is the excess; the expected order is computed from scipy's
+    A^2 and critical values. Samples whose excesses lie within scipy's rounding (1e-3) of each
+    other are left out: scipy cannot order them."""
+    draws = [
+        lambda g: g.normal(1.0, 0.2, 60),
+        lambda g: np.concatenate([g.normal(1.0, 0.2, 50), g.exponential(0.5, 10) + 1.0]),  # tail
+        lambda g: np.concatenate([g.uniform(0.5, 1.5, 40), g.normal(1.0, 0.1, 20)]),  # mixed
+    ]
+    compared = disagree = 0
+    for seed in range(30):
+        for draw in draws:
+            x = draw(np.random.default_rng(seed))
+            cases = _scipy_cases(x)
+            excess = {law: a2 - c for law, (a2, c) in cases.items()}
+            order = sorted(excess, key=excess.get)
+            if min(np.diff([excess[law] for law in order])) < 1e-3:
+                continue
+            compared += 1
+            ranking = rank(x)
+            assert ranking.laws == tuple(order), (seed, ranking.table())
+            disagree += order != sorted(cases, key=lambda law: cases[law][0])
+    assert compared >= 80 and disagree >= 10  # measured 90 and 30: the keys are told apart
