@@ -47,11 +47,11 @@ def _swap_ends(row: str) -> str:
     return " ".join([b, a, dist, neg[0], neg[1], force, neg[2], neg[3], energy])
 
 
-def _expected(net, relaxed, folder):
-    x = read_atoms(folder / "relax.atoms", net.n_nodes)["positions"]
+def _expected(net, x):
+    """Bond vectors x_j - x_i, lengths and tensions t = l + l^3 at the positions x."""
     vectors = x[net.edges[:, 1]] - x[net.edges[:, 0]]
     lengths = np.linalg.norm(vectors, axis=1)
-    return x, vectors, lengths, lengths + lengths**3
+    return vectors, lengths, lengths + lengths**3
 
 
 def test_serial_rows_come_in_edge_order(run):
@@ -73,7 +73,7 @@ def test_bond_rows_in_any_order_read_back_aligned_with_the_edges(run, tmp_path, 
     if "swapped" in order:
         rows = [_swap_ends(r) if rng.random() < 0.5 else r for r in rows]
     bonds = read_bonds(_rewrite(folder / "relax.bonds", tmp_path / "bonds", rows), net.edges)
-    x, vectors, lengths, tensions = _expected(net, relaxed, folder)
+    vectors, lengths, tensions = _expected(net, relaxed.positions)
     # dist, dx, dy are LAMMPS's own arithmetic on the same doubles: round-off of |x| ~ 8.
     np.testing.assert_allclose(bonds["vectors"], vectors, rtol=0, atol=1e-14)
     np.testing.assert_allclose(bonds["lengths"], lengths, rtol=0, atol=1e-14)
