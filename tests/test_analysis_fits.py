@@ -231,7 +231,7 @@ def _scipy_cases(x):
 @pytest.mark.parametrize("n", [20, 25, 60, 300, 3000])
 @pytest.mark.parametrize("law", LAWS)
 def test_ad_statistic_and_critical_value_are_scipys(law, n):
-    x = sample(law, 0, seed=n)
+    x = sample(law, 0, seed=n, n=n)
     fit = goodness_of_fit(x, law)
     a2, critical = _scipy_cases(x)[law]
     assert fit.ad_statistic == pytest.approx(a2, rel=1e-10)
