@@ -72,7 +72,9 @@ def test_qq_data():
     n = len(x)
     np.testing.assert_allclose(q.probabilities, (np.arange(1, n + 1) - 0.5) / n)
     np.testing.assert_array_equal(q.sample, np.sort(x))
-    np.testing.assert_allclose(q.theoretical, q.distribution.ppf(q.probabilities))
+    # scipy's normal quantiles at the Hazen positions, with the ML parameters (std ddof = 0).
+    hazen = (np.arange(1, n + 1) - 0.5) / n
+    np.testing.assert_allclose(q.theoretical, stats.norm(x.mean(), x.std()).ppf(hazen))
     assert q.correlation == pytest.approx(np.corrcoef(q.theoretical, q.sample)[0, 1])
     assert q.slope == pytest.approx(1.0, abs=0.05) and q.intercept == pytest.approx(0, abs=0.05)
     assert q.plotting_positions == "(i - 0.5) / n" and q.n == n

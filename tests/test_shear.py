@@ -47,8 +47,8 @@ def test_sheared_equilibrium_balances_per_bond_forces(networks, law):
     relaxed = lmpnet.relax(net, law)
     sheared = shear(relaxed, 0.05)
     assert sheared.gamma == 0.05 and sheared.converged
-    # Boundary held at its sheared place.
-    y_c = 0.5 * (net.cell[1] + net.cell[3])
+    # Boundary held at its sheared place: about the middle of the 58 rows (geometry, not the cell).
+    y_c = 28.5 * np.sqrt(3.0) / 2.0
     expected = relaxed.positions[net.boundary].copy()
     expected[:, 0] += 0.05 * (expected[:, 1] - y_c)
     np.testing.assert_allclose(sheared.positions[net.boundary], expected, rtol=0, atol=1e-12)
