@@ -301,6 +301,13 @@ MUTATIONS = (
         _t(MARGIN),
     ),
     Mutation(
+        "failure margin: gap in stretch, not in length",
+        FAILURE,
+        "np.abs(stretch - threshold) * state.network.l0",
+        "np.abs(stretch - threshold)",
+        _t(MARGIN),
+    ),
+    Mutation(
         "failure breaks the least stretched first",
         FAILURE,
         "order[np.lexsort((order, -stretch[order]))]",
