@@ -28,6 +28,7 @@ from __future__ import annotations
 import argparse
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -426,6 +427,10 @@ def main(argv: list[str] | None = None) -> int:
         for i, m in enumerate(chosen, 1):
             print(f"{i:2d}. {m.name} ({m.file})\n      {' '.join(m.tests)}")
         return 0 if chosen else 2
+    # Ctrl-C (even when started in the background, where SIGINT is ignored) and SIGTERM unwind
+    # through the finally blocks: the running pytest is killed and the copy removed.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
     start = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="lmpnet-mutations-") as folder:
         copy = Path(folder)
@@ -465,4 +470,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    try:
+        sys.exit(main())
+    except KeyboardInterrupt:
+        print("\ninterrupted: the working tree was never written to; the copy is removed")
+        sys.exit(130)
