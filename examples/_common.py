@@ -133,8 +133,8 @@ def rank_with_collapsed(rankings: dict, label: str, sample: np.ndarray) -> Ranki
 def constant_panel(ax, title: str, why: str) -> None:
     """An axes that says why its sample has no law to show (a constant sample)."""
     ax.set_title(title)
-    ax.text(0.5, 0.5, why.replace(": ", ":\n", 1), ha="center", va="center", wrap=True,
-            transform=ax.transAxes, fontsize=9)  # fmt: skip
+    ax.text(0.5, 0.5, why.replace(": ", ":\n"), ha="center", va="center", wrap=True,
+            transform=ax.transAxes, fontsize=10)  # fmt: skip
     ax.set_xticks([])
     ax.set_yticks([])
 

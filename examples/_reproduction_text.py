@@ -151,6 +151,19 @@ def _best(ranking) -> str:
     return f"{ranking.best} ({figures})" if len(set(by.values())) > 1 else ranking.best
 
 
+def trend(values, labels) -> str:
+    """``"raises"`` / ``"lowers"`` for a monotonic sequence, else where it turns (``labels``
+    name the values)."""
+    steps = np.sign(np.diff(values))
+    if (steps > 0).all():
+        return "raises"
+    if (steps < 0).all():
+        return "lowers"
+    turn = int(np.flatnonzero(steps != steps[0])[0])  # the value where the direction changes
+    first, then = ("rises", "falls") if steps[0] > 0 else ("falls", "rises")
+    return f"{first} up to {labels[turn]}, then {then}"
+
+
 def _ad(ranking, law: str) -> float:
     return ranking[law].ad_statistic if not isinstance(ranking, str) else math.nan
 
@@ -210,13 +223,13 @@ def claims_section(scalars: dict, verdict: dict, ranked: dict, args) -> list[str
             mus = [stats(scalars[f"II {law} dl={d:g}"][key])[0] for d in (0.0, 0.1, 0.2, 0.3)]
             mus += [stats(scalars[f"II {law}"][key])[0], stats(scalars[f"II {law} dl=0.5"][key])[0]]
             mu0 = scalars[f"II {law}"]["mu0"][0]
-            trend = "raises" if mus[-1] > mus[0] else "lowers"
-            trends.append(trend)
+            trends.append(trend(mus, ["dl = 0", "0.1", "0.2", "0.3", "0.35", "0.5"]))
             cells.append(f"{reading}: " + " / ".join(f"{m / mu0:.4f}" for m in mus))
         claim(f"length disorder (at 100 % stiffness disorder) raises the modulus ({law})",
-              "raises", "mu/mu0 at dl = 0 / 0.1 / 0.2 / 0.3 / 0.35 / 0.5, " + "; ".join(cells),
-              "virial and length-weighted", mark(trends[0] == "raises") +
-              ("" if trends[0] == trends[1] else f" (length-weighted: {trends[1]})"))
+              "raises", "mu/mu0 (mean) at dl = 0 / 0.1 / 0.2 / 0.3 / 0.35 / 0.5, "
+              + "; ".join(cells), "virial and length-weighted; monotonic?",
+              mark(trends[0] == "raises") + f" (virial: {trends[0]}; length-weighted: "
+              f"{trends[1]})")  # fmt: skip
     readings = modulus_readings(scalars, "IV", "harmonic")
     closest = min(readings, key=lambda name: abs(readings[name][0] - PAPER_MODULUS_IV))
     value, spread = readings[closest]

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import _common
 import matplotlib.pyplot as plt
+import numpy as np
 
 from lmpnet import plot
 from lmpnet.analysis import bond_lengths, pooled
@@ -29,8 +30,11 @@ def main(argv=None) -> None:
         sample = pooled(bond_lengths, _common.ensemble(args, kind))
         ranking = _common.rank_with_collapsed(rankings, _common.LABELS[kind], sample)
         if ranking is None:  # class I: the regular lattice, every length l_tri
+            spread = float(np.abs(sample - 1.0).max())
             _common.constant_panel(ax, f"class {_common.LABELS[kind]}: n = {sample.size}",
-                                   rankings[_common.LABELS[kind]])  # fmt: skip
+                                   "held at its lattice sites, class I relaxes to the regular "
+                                   f"lattice: every length is l_tri to within {spread:.0e}: "
+                                   "no law with a spread to fit")  # fmt: skip
             continue
         collapsed = sample.size - ranking.n
         note = f", {collapsed} collapsed bonds left out" if collapsed else ""
