@@ -14,6 +14,7 @@ from lmpnet.errors import (
 )
 from lmpnet.generate import make_network
 from lmpnet.network import Network
+from lmpnet.readers import Boundary, read_network
 from lmpnet.relaxation import Relaxed, relax
 from lmpnet.springs import Springs
 
@@ -25,6 +26,7 @@ _preload_mpi()
 
 __all__ = [
     "Bending",
+    "Boundary",
     "ConvergenceError",
     "LammpsError",
     "LammpsNotAvailable",
@@ -35,5 +37,6 @@ __all__ = [
     "Springs",
     "__version__",
     "make_network",
+    "read_network",
     "relax",
 ]

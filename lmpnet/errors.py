@@ -11,6 +11,10 @@ class NetworkError(ValueError):
     """A network is invalid: bad shapes, NaN positions, repeated edges, floppy pieces..."""
 
 
+class DroppedWarning(UserWarning):
+    """A reader dropped nodes or edges that touch no held node (:mod:`lmpnet.readers`)."""
+
+
 class ParameterError(ValueError):
     """A parameter (of a generator, a spring law or an engine) is out of its allowed range."""
 

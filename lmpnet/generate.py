@@ -407,10 +407,13 @@ CLASSES = {
 
 
 def generators(dim: int = 2) -> dict:
-    """The generator of each class in ``dim`` dimensions: :data:`CLASSES` (2) or
-    :data:`lmpnet.generate3d.CLASSES` (3)."""
+    """The generator of each class in ``dim`` dimensions: :data:`CLASSES` and the field's
+    networks :data:`lmpnet.generate_field.MODELS` (2), or :data:`lmpnet.generate3d.CLASSES`
+    (3)."""
     if dim == 2:
-        return CLASSES
+        from lmpnet import generate_field
+
+        return {**CLASSES, **generate_field.MODELS}
     if dim == 3:
         from lmpnet import generate3d
 
@@ -419,7 +422,9 @@ def generators(dim: int = 2) -> dict:
 
 
 def make_network(kind: str, seed: int, dim: int = 2, **params) -> Network:
-    """Build a network of class ``kind`` (``"I"``, ``"II"``, ``"III"`` or ``"IV"``).
+    """Build a network of class ``kind`` (``"I"``, ``"II"``, ``"III"`` or ``"IV"``; in 2D also
+    the field's ``"diluted"``, ``"mikado"``, ``"delaunay"``, ``"voronoi"``,
+    :mod:`lmpnet.generate_field`).
 
     Args:
         kind: the network class.

@@ -450,12 +450,14 @@ class Network:
 
         Nodes carry ``pos`` (a tuple of ``d`` coordinates) and ``boundary``; edges carry ``k``,
         ``l0``, ``rest_length``, ``stiffness_disorder``, ``index`` (the edge's row in
-        ``edges``) and, periodic, ``image`` (its cell shift). Angles are not exported.
+        ``edges``) and, periodic, ``image`` (its cell shift); the graph carries ``kind``,
+        ``seed``, ``cell`` and ``tilt``. Angles are not exported. :meth:`from_networkx` reads
+        it back.
         """
         import networkx as nx
 
         x = self.positions if positions is None else self.check_positions(positions)
-        graph = nx.Graph(kind=self.kind, seed=self.seed, cell=self.cell)
+        graph = nx.Graph(kind=self.kind, seed=self.seed, cell=self.cell, tilt=self.tilt)
         for i in range(self.n_nodes):
             graph.add_node(i, pos=tuple(map(float, x[i])), boundary=bool(self.boundary[i]))
         for b, (i, j) in enumerate(self.edges.tolist()):
@@ -471,6 +473,15 @@ class Network:
                 **image,
             )
         return graph
+
+    @classmethod
+    def from_networkx(cls, graph, pos="pos", **options) -> Network:
+        """A network from a ``networkx`` graph, the inverse of :meth:`to_networkx`; see
+        :func:`lmpnet.readers.from_networkx` for ``pos`` and the ``options`` (``boundary``,
+        ``strict``, ``cell``, ``k``, ``rest_length``)."""
+        from lmpnet.readers import from_networkx
+
+        return from_networkx(graph, pos, **options)
 
     def __reduce__(self):
         # Pickle (for worker processes) through the validating constructor; proxies become dicts.

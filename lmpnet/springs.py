@@ -299,6 +299,20 @@ class Springs:
         raise ParameterError(f"style = {style!r}; expected 'harmonic' or 'class2'")
 
     @staticmethod
+    def from_lammps_harmonic(coefficients: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(c2, lt)`` of ``bond_style harmonic`` coefficient rows ``(K, r0)``: the inverse of
+        :meth:`lammps_coefficients` (``E = K (r - r0)^2``, so ``c2 = 2 K``, ``lt = r0``).
+
+        A network read this way has ``k = c2`` at ``D = l0`` (``stiffness_disorder`` False), so
+        its harmonic law is LAMMPS's energy exactly.
+        """
+        coefficients = np.asarray(coefficients, dtype=float)
+        if coefficients.ndim != 2 or coefficients.shape[1] != 2:
+            raise ParameterError(f"harmonic coefficients: shape {coefficients.shape}; expected "
+                                 "(T, 2) rows (K, r0)")  # fmt: skip
+        return 2.0 * coefficients[:, 0], coefficients[:, 1].copy()
+
+    @staticmethod
     def tabulate(r: np.ndarray, c2: float, c4: float, lt: float) -> tuple[np.ndarray, np.ndarray]:
         """Energy ``E(r)`` and LAMMPS table force ``F(r) = -dE/dr`` of one spring at ``r``."""
         return spring_energy(r, c2, c4, lt), -spring_tension(r, c2, c4, lt)
