@@ -451,13 +451,14 @@ class Network:
         Nodes carry ``pos`` (a tuple of ``d`` coordinates) and ``boundary``; edges carry ``k``,
         ``l0``, ``rest_length``, ``stiffness_disorder``, ``index`` (the edge's row in
         ``edges``) and, periodic, ``image`` (its cell shift); the graph carries ``kind``,
-        ``seed``, ``cell`` and ``tilt``. Angles are not exported. :meth:`from_networkx` reads
+        ``seed``, ``cell`` and, periodic, ``tilt``. Angles are not exported. :meth:`from_networkx` reads
         it back.
         """
         import networkx as nx
 
         x = self.positions if positions is None else self.check_positions(positions)
-        graph = nx.Graph(kind=self.kind, seed=self.seed, cell=self.cell, tilt=self.tilt)
+        tilt = {"tilt": self.tilt} if self.periodic else {}
+        graph = nx.Graph(kind=self.kind, seed=self.seed, cell=self.cell, **tilt)
         for i in range(self.n_nodes):
             graph.add_node(i, pos=tuple(map(float, x[i])), boundary=bool(self.boundary[i]))
         for b, (i, j) in enumerate(self.edges.tolist()):
