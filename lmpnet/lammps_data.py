@@ -231,8 +231,8 @@ def read_data_file(path: Path, rule, options: dict, *, cell, k, bond_coeffs, ato
     if dim == 2 and not np.all(z == z[0]):
         i = int(np.flatnonzero(z != z[0])[0])
         raise NetworkError(f"{path}, line {_line(path, 'Atoms', int(order[i]))} (Atoms), field "
-                           f"z: {float(z[i])!r} differs from the first atom's {float(z[0])!r}; a 2D network "
-                           "has one z (read it with dim=3)")  # fmt: skip
+                           f"z: {float(z[i])!r} differs from the first atom's {float(z[0])!r}; "
+                           "a 2D network has one z (read it with dim=3)")  # fmt: skip
     positions = atoms[:, 1 : 1 + dim]
 
     bond_rows = sections["Bonds"]

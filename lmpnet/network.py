@@ -451,8 +451,8 @@ class Network:
         Nodes carry ``pos`` (a tuple of ``d`` coordinates) and ``boundary``; edges carry ``k``,
         ``l0``, ``rest_length``, ``stiffness_disorder``, ``index`` (the edge's row in
         ``edges``) and, periodic, ``image`` (its cell shift); the graph carries ``kind``,
-        ``seed``, ``cell`` and, periodic, ``tilt``. Angles are not exported. :meth:`from_networkx` reads
-        it back.
+        ``seed``, ``cell`` and, periodic, ``tilt``. Angles are not exported.
+        :meth:`from_networkx` reads it back.
         """
         import networkx as nx
 

@@ -63,7 +63,7 @@ def energy(network):
 
 @pytest.mark.parametrize(
     "case", [{}, {"r0": (0.3, 0.8)}, {"dim": 3, "n": 300}, {"periodic": True},
-             {"periodic": True, "tilt": 2.5}],  # fmt: skip
+             {"periodic": True, "tilt": 2.5}],
     ids=["2d", "rest-lengths", "3d", "periodic", "triclinic"],
 )
 def test_a_file_lammps_wrote_has_lammps_energy(tmp_path, case):
@@ -93,7 +93,8 @@ def test_lmpnet_own_data_file_reads_back_exactly(tmp_path, networks):
     """write_data (K = c2/2 per bond type) then read (k = 2K): the same springs, bit for bit."""
     net = networks["II"]
     springs = Springs.of(net, "harmonic")
-    path = write_data(tmp_path / "network.data", net, net.positions, bond_types(springs, "harmonic"))
+    types = bond_types(springs, "harmonic")
+    path = write_data(tmp_path / "network.data", net, net.positions, types)
     back = lmpnet.read_network(path, boundary=Boundary.types(2), cell=net.cell)
     assert np.array_equal(back.positions, net.positions)
     assert np.array_equal(back.edges, net.edges) and np.array_equal(back.boundary, net.boundary)
@@ -196,7 +197,7 @@ def test_what_touches_no_held_node_is_dropped_and_counted(tmp_path):
         ("7 3 1 0.0 1.5 1.8", "6 3 1 0.0 1.5 1.8", r"line 24 \(Atoms\): atom ID 6 repeats"),
     ],
     ids=["coordinate", "unknown-atom", "self-bond", "repeated", "style", "negative-K",
-         "atom-style", "2d-z", "no-bonds", "repeated-id"],  # fmt: skip
+         "atom-style", "2d-z", "no-bonds", "repeated-id"],
 )
 def test_a_bad_file_is_an_error_naming_file_line_and_value(tmp_path, old, new, message):
     assert old in DATA
@@ -304,7 +305,7 @@ def test_from_networkx_of_a_plain_graph():
     del layout[3]
     with pytest.raises(NetworkError, match="node 3 has no position"):
         lmpnet.Network.from_networkx(path, pos=layout)
-    with pytest.raises(NetworkError, match="expected an undirected networkx.Graph"):
+    with pytest.raises(NetworkError, match=r"expected an undirected networkx\.Graph"):
         lmpnet.Network.from_networkx(nx.DiGraph(path))
 
 
