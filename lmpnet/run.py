@@ -54,7 +54,7 @@ from typing import Any
 import numpy as np
 from tqdm.auto import tqdm
 
-from lmpnet import analysis
+from lmpnet import analysis, readers
 from lmpnet import statistics as stats
 
 # The spawn pools are lmpnet.ensemble's, one per size and process: starting one costs seconds
@@ -393,13 +393,22 @@ def _runner(scheduler, processes: int) -> str:
 
 
 def _provenance(scene: Scene, plan_: Plan) -> dict[str, Any]:
-    return {
+    out = {
         "scene_name": scene.name,
         "seeds": list(scene.seeds),
         "stages": list(plan_.stages),
         "effects": list(scene.effects),
         "relax_options": dict(plan_.relax_options),
     }
+    source = scene.network.source
+    if source is not None:  # a network read from a file: where from, and which bytes
+        out["network_file"] = {
+            "path": str(Path(source.file).resolve()), "sha256": readers.sha256(source.file),
+            "boundary": source.rule().describe(),
+            **({"nodes": str(Path(source.nodes).resolve()),
+                "nodes_sha256": readers.sha256(source.nodes)} if source.nodes else {}),
+        }  # fmt: skip
+    return out
 
 
 def _check_processes(processes) -> int:
@@ -467,7 +476,15 @@ def run_scene(
     processes = _check_processes(processes)
     plan_ = plan(scene)
     text = scene.source or scene.to_toml()
-    store = Store.create(store_path, text, _provenance(scene, plan_), exist_ok=True)
+    provenance = _provenance(scene, plan_)
+    store = Store.create(store_path, text, provenance, exist_ok=True)
+    stored, now = store.provenance.get("network_file"), provenance.get("network_file")
+    same = ("path", "sha256", "nodes_sha256")
+    if stored is not None and any(stored.get(k) != (now or {}).get(k) for k in same):
+        raise ValueError(f"the network file of the store at {store_path} was "
+                         f"{stored['path']} (sha256 {stored['sha256'][:12]}...), now "
+                         f"{now['path']} (sha256 {now['sha256'][:12]}...): resuming would mix "
+                         "networks (use another store)")  # fmt: skip
     keys = {seed: realization_key(seed) for seed in scene.seeds}
     done = store.done() if resume else set()
     skipped = tuple(keys[s] for s in scene.seeds if keys[s] in done)

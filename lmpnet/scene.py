@@ -82,7 +82,7 @@ from typing import Any
 
 import numpy as np
 
-from lmpnet import analysis, bending, rigidity
+from lmpnet import analysis, bending, readers, rigidity
 from lmpnet import statistics as stats
 from lmpnet.engines import reference
 from lmpnet.engines.lammps.datafile import bond_types
@@ -90,7 +90,7 @@ from lmpnet.engines.lammps.engine import LammpsOptions
 from lmpnet.engines.lammps.tables import MAX_TABLE_TYPES
 from lmpnet.errors import ConvergenceError, ParameterError
 from lmpnet.failure import MODES, UNTIL, load_to_failure
-from lmpnet.generate import CLASSES, generators, make_network
+from lmpnet.generate import generators, make_network
 from lmpnet.network import Network
 from lmpnet.relaxation import ENGINES, STARTS, Relaxed, relax
 from lmpnet.shear import AVERAGES, shear_modulus, stress_strain
@@ -125,7 +125,9 @@ class Check:
     Kinds: ``choice`` (a name of ``values``), ``names`` (a non-empty list of distinct names of
     ``values``), ``number`` (finite, read as a float), ``number_or`` (a number, or a name of
     ``values``), ``integer`` (a TOML integer), ``bool``, ``numbers`` (a list of finite
-    numbers). Bounds: ``>= lo``, or ``> lo`` with ``lo_open``.
+    numbers), ``text`` (a non-empty string: a file path or a group name, never written into a
+    deck), ``labels`` (a non-empty list of integers or strings: LAMMPS atom types, read as
+    text). Bounds: ``>= lo``, or ``> lo`` with ``lo_open``.
     """
 
     kind: str
@@ -143,6 +145,8 @@ class Check:
             "integer": f"an integer{bound}",
             "bool": "true or false",
             "numbers": "a list of finite numbers",
+            "text": "a non-empty string",
+            "labels": "a non-empty list of integers or strings",
         }[self.kind]
 
     def __call__(self, key: str, value):
@@ -156,6 +160,13 @@ class Check:
         elif self.kind == "number_or" and isinstance(value, str):
             if value in self.values:
                 return value
+        elif self.kind == "text":
+            if isinstance(value, str) and value.strip():
+                return value
+        elif self.kind == "labels":
+            items = isinstance(value, list) and value
+            if items and all(isinstance(v, (int, str)) and not isinstance(v, bool) for v in value):
+                return tuple(str(v) for v in value)
         elif self._accepts(value):
             return float(value) if self.kind in ("number", "number_or") else value
         raise ParameterError(f"{key} = {value!r}: expected {self.allowed()}")
@@ -220,32 +231,98 @@ def _parameter_check(p: inspect.Parameter) -> Check:
     return Check("integer") if isinstance(p.default, int) else Check("number")
 
 
+_BOUNDARY_RULES = ("layer", "types", "group", "periodic", "attribute")
+_RULE_OF = {"boundary_width": "layer", "boundary_types": "types", "boundary_group": "group",
+            "index_file": "group"}  # fmt: skip
+
+
+@dataclass(frozen=True)
+class FileSection:
+    """``[network] file = "..."``: a network read by :func:`lmpnet.readers.read` instead of
+    generated, and the rule that says which of its nodes are held (:class:`~lmpnet.readers.
+    Boundary`). Paths are relative to the working directory; they are read in Python, never
+    written into a deck. Empty strings are unset."""
+
+    file: str = _field("", Check("text"), "the network's file: LAMMPS data, .npz or edges .csv")
+    nodes: str = _field("", Check("text"), "the nodes CSV of an edges CSV")
+    format: str = _field("auto", Check("choice", ("auto", *readers.FORMATS)), "file format")
+    boundary: str = _field("layer", Check("choice", _BOUNDARY_RULES), "which nodes are held")
+    boundary_width: float = _field(1.0, Check("number", lo=0.0, lo_open=True),
+                                   "layer: width at the cell's sides")  # fmt: skip
+    boundary_types: tuple[str, ...] = _field((), Check("labels"), "types: the held atom types")
+    boundary_group: str = _field("", Check("text"), "group: the LAMMPS group's name")
+    index_file: str = _field("", Check("text"), "group: the file LAMMPS's group2ndx wrote")
+    strict: bool = _field(False, Check("bool"), "refuse nodes that touch no held node")
+
+    @classmethod
+    def parse(cls, table: Mapping) -> FileSection:
+        values = _checked(cls, {k: v for k, v in table.items() if k in _declared(cls)},
+                          "network")  # fmt: skip
+        section = cls(**values)
+        if not section.file:
+            raise ParameterError("network.file = '': expected the path of the network's file")
+        for key, rule in _RULE_OF.items():
+            if key in values and section.boundary != rule:
+                raise ParameterError(f"network.{key} is for network.boundary = {rule!r}, not "
+                                     f"{section.boundary!r}")  # fmt: skip
+            if section.boundary == rule and key not in values and key != "boundary_width":
+                raise ParameterError(f"network.boundary = {rule!r} needs network.{key}")
+        return section
+
+    def rule(self) -> readers.Boundary:
+        if self.boundary == "layer":
+            return readers.Boundary.layer(self.boundary_width)
+        if self.boundary == "types":
+            return readers.Boundary.types(*self.boundary_types)
+        if self.boundary == "group":
+            return readers.Boundary.group(self.boundary_group, self.index_file)
+        return readers.as_boundary(self.boundary)
+
+    def read(self, dim: int) -> Network:
+        """The network of the file (``readers.read_network``)."""
+        return readers.read_network(
+            self.file, boundary=self.rule(), strict=self.strict, dim=dim,
+            format=None if self.format == "auto" else self.format, nodes=self.nodes or None,
+        )  # fmt: skip
+
+    def given(self) -> dict[str, Any]:
+        """The settings that differ from the defaults (what ``to_toml`` writes)."""
+        return {name: getattr(self, name) for name, f in _declared(type(self)).items()
+                if getattr(self, name) != f.default and getattr(self, name) != ()}  # fmt: skip
+
+
 @dataclass(frozen=True)
 class NetworkSection:
-    """``[network]``: the class, the realizations, and the class's generator parameters.
+    """``[network]``: the class, the realizations, and the class's generator parameters; or a
+    file to read (``source``).
 
     Attributes:
-        kind: the network class.
+        kind: the network class (``"file"`` for a network read from a file).
         seed: the first seed; realization ``i`` has seed ``seed + i``.
-        realizations: how many realizations.
+        realizations: how many realizations (1 for a file).
         params: every parameter of the class's generator, defaults filled in (read-only).
+        source: the file and its boundary rule, or None (a generated network).
     """
 
-    kind: str = _field("I", Check("choice", tuple(CLASSES)), "network class")
+    kind: str = _field("I", Check("choice", tuple(generators(2))), "network class")
     dim: int = _field(2, Check("integer", lo=2), "dimension: 2 (the paper's) or 3")
     seed: int = _field(0, Check("integer", lo=0), "seed of the first realization")
     realizations: int = _field(1, Check("integer", lo=1), "number of realizations")
     params: Mapping[str, Any] = field(default_factory=dict)
+    source: FileSection | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "params", MappingProxyType(dict(self.params)))
 
     @classmethod
     def parse(cls, table: Mapping) -> NetworkSection:
-        kind = Check("choice", tuple(CLASSES))("network.kind", table.get("kind", cls.kind))
         dim = Check("integer", lo=2)("network.dim", table.get("dim", cls.dim))
         if dim > 3:
             raise ParameterError(f"network.dim = {dim!r}: expected 2 or 3")
+        if "file" in table:
+            return cls._parse_file(table, dim)
+        kinds = tuple(generators(dim))
+        kind = Check("choice", kinds)("network.kind", table.get("kind", cls.kind))
         parameters = class_parameters(kind, dim)
         where = f" for class {kind}" + (" in 3D" if dim == 3 else "")
         values = _checked(cls, table, "network", list(parameters), where)
@@ -254,17 +331,32 @@ class NetworkSection:
                        for name, p in parameters.items() if name in table})  # fmt: skip
         return cls(**values, params=params)
 
+    @classmethod
+    def _parse_file(cls, table: Mapping, dim: int) -> NetworkSection:
+        if "kind" in table:
+            raise ParameterError(f"network.kind = {table['kind']!r} with network.file: a network "
+                                 "read from a file has no class; give one or the other")
+        files = list(_declared(FileSection))
+        values = _checked(cls, table, "network", files, " with network.file")
+        if values.get("realizations", 1) != 1:
+            raise ParameterError(f"network.realizations = {values['realizations']!r} with "
+                                 "network.file: a file is one network (expected 1)")  # fmt: skip
+        source = FileSection.parse(table)
+        params = {"periodic": True} if source.boundary == "periodic" else {}
+        return cls(**{**values, "kind": "file"}, params=params, source=source)
+
 
 @dataclass(frozen=True)
 class LawSection:
     """``[law]``: the spring law and the per-edge values it is given (see the module notes)."""
 
     name: str = _field("harmonic", Check("choice", LAWS), "spring law")
-    k: float = _field(1.0, Check("number", lo=0.0, lo_open=True), "spring constant, every edge")
+    k: float | str = _field(1.0, Check("number_or", ("file",), lo=0.0, lo_open=True),
+                            "spring constant, every edge ('file': the file's)")  # fmt: skip
     rest_length: float | str = _field(
         0.0,
-        Check("number_or", ("l0",), lo=0.0),
-        "rest length lt, every edge ('l0': at rest initially)",
+        Check("number_or", ("l0", "file"), lo=0.0),
+        "rest length lt, every edge ('l0': at rest initially; 'file': the file's)",
     )
     D: str = _field("class", Check("choice", ("class", "l0", "1")), "stiffness switch D")
 
@@ -469,15 +561,17 @@ class Scene:
     def effects(self) -> tuple[str, ...]:
         """The physical effects switched on, derived from the sections (never declared twice)."""
         kind, p, q = self.network.kind, self.network.params, self.measure.quantities
+        random_nodes = kind in ("IV", "mikado", "delaunay", "voronoi")
         on = {
-            "length_disorder": kind == "IV" or p.get("dl", 0.0) > 0,
+            "own_network": self.network.source is not None,
+            "length_disorder": random_nodes or p.get("dl", 0.0) > 0,
             "stiffness_disorder": p.get("stiffness_fraction", 0.0) > 0 or self.law.D == "1",
-            "edge_deletion": p.get("delete_fraction", 0.0) > 0,
+            "edge_deletion": p.get("delete_fraction", 0.0) > 0 or p.get("p", 1.0) < 1,
             "nearest_neighbour": kind == "IV",
             "periodic": p.get("periodic", False),
             "three_dimensions": self.network.dim == 3,
             "quartic": self.law.name == "quartic",
-            "rest_length": self.law.rest_length == "l0" or self.law.rest_length > 0,
+            "rest_length": self.law.rest_length in ("l0", "file") or self.law.rest_length > 0,
             "shear": "modulus" in q or "stress_strain" in q,
             "bending": self.bending.kb > 0,
             "failure": "failure" in q,
@@ -488,9 +582,11 @@ class Scene:
     def to_dict(self) -> dict[str, dict[str, Any]]:
         """Every setting, defaults filled in, as plain TOML values (no None)."""
         net = self.network
-        out = {"network": {"kind": net.kind, **({"dim": 3} if net.dim == 3 else {}),
-                           "seed": net.seed,
+        what = {"kind": net.kind} if net.source is None else net.source.given()
+        out = {"network": {**what, **({"dim": 3} if net.dim == 3 else {}), "seed": net.seed,
                            "realizations": net.realizations, **net.params}}  # fmt: skip
+        if net.source is not None:
+            out["network"].pop("periodic", None)  # said by network.boundary
         for section in ("law", "engine", "shear", "bending", "failure", "measure"):
             values = getattr(self, section)
             out[section] = {name: getattr(values, name) for name in _declared(type(values))}
@@ -537,6 +633,10 @@ _NOT_WITH = {
 def _check_together(scene: Scene) -> None:
     """Checks across sections, and the generator's own on the first seed."""
     q = scene.measure.quantities
+    for key in ("k", "rest_length"):
+        if getattr(scene.law, key) == "file" and scene.network.source is None:
+            raise ParameterError(f"law.{key} = 'file' needs network.file (a generated network "
+                                 "has no file to take it from)")  # fmt: skip
     if scene.network.kind == "II" and scene.law.D != "class":
         raise ParameterError(
             f"law.D = {scene.law.D!r} with network.kind = 'II': class II's stiffness_fraction "
@@ -579,18 +679,23 @@ def _check_together(scene: Scene) -> None:
 
 
 def build_network(scene: Scene, seed: int) -> Network:
-    """The network of one realization: the class's generator, then the law's per-edge values.
+    """The network of one realization: the class's generator (or the file, read), then the
+    law's per-edge values (``"file"``: the file's own stiffness or rest lengths).
 
     The generator's errors (a range, an unreachable deletion fraction) come back naming the
-    scene key: ``network.delete_fraction = 0.9 asks for ...``.
+    scene key: ``network.delete_fraction = 0.9 asks for ...``; a reader's name the file.
     """
     section, law = scene.network, scene.law
     try:
-        network = make_network(section.kind, seed=seed, dim=section.dim, **section.params)
+        if section.source is not None:
+            network = section.source.read(section.dim)
+        else:
+            network = make_network(section.kind, seed=seed, dim=section.dim, **section.params)
         changes = {}
-        if np.any(network.k != law.k):
+        if law.k != "file" and np.any(network.k != law.k):
             changes["k"] = law.k
-        rest = network.l0 if law.rest_length == "l0" else law.rest_length
+        rest = {"l0": network.l0, "file": network.rest_length}.get(law.rest_length,
+                                                                   law.rest_length)  # fmt: skip
         if np.any(network.rest_length != rest):
             changes["rest_length"] = rest
         if law.D != "class":
@@ -609,22 +714,34 @@ def build_network(scene: Scene, seed: int) -> Network:
         raise ParameterError(("network." if named else "network: ") + text) from error
 
 
+def _entries(cls, section: str) -> dict[str, tuple[str, Any, str]]:
+    out = {}
+    for name, f in _declared(cls).items():
+        default = f.default_factory() if callable(f.default_factory) else f.default
+        out[f"{section}.{name}"] = (f.metadata["check"].kind, default,
+                                    f.metadata["check"].allowed())  # fmt: skip
+    return out
+
+
 def schema(kind: str = "I", dim: int = 2) -> dict[str, tuple[str, Any, str]]:
     """Every key a scene of class ``kind`` in ``dim`` dimensions may set:
-    ``{dotted key: (kind, default, allowed)}``.
+    ``{dotted key: (kind, default, allowed)}``; ``kind = "file"``: the keys of a network read
+    from a file (:class:`FileSection`) instead of a class's.
 
-    ``kind`` is a :class:`Check` kind, or ``lammps`` for the options LammpsOptions checks
-    (``allowed`` is then the field's annotation, e.g. ``"str"``).
+    Each entry's kind is a :class:`Check` kind, or ``lammps`` for the options LammpsOptions
+    checks (``allowed`` is then the field's annotation, e.g. ``"str"``).
     """
     out = {}
     for section, cls in SECTIONS.items():
-        for name, f in _declared(cls).items():
-            default = f.default_factory() if callable(f.default_factory) else f.default
-            out[f"{section}.{name}"] = (f.metadata["check"].kind, default,
-                                        f.metadata["check"].allowed())  # fmt: skip
-    for name, p in class_parameters(kind, dim).items():
-        check = _parameter_check(p)
-        out[f"network.{name}"] = (check.kind, p.default, f"{check.allowed()} (generator's range)")
+        out.update(_entries(cls, section))
+    if kind == "file":
+        del out["network.kind"]
+        out.update(_entries(FileSection, "network"))
+    else:
+        for name, p in class_parameters(kind, dim).items():
+            check = _parameter_check(p)
+            out[f"network.{name}"] = (check.kind, p.default,
+                                      f"{check.allowed()} (generator's range)")  # fmt: skip
     for name in LAMMPS_KEYS:
         out[f"engine.{name}"] = ("lammps", _LAMMPS_FIELDS[name].default, _LAMMPS_FIELDS[name].type)
     return out

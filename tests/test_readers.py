@@ -338,3 +338,83 @@ def test_engines_agree_on_read_networks(tmp_path, source):
         assert np.linalg.norm(a.positions - b.positions) <= a.error_bound + b.error_bound
         ma, mb = shear_modulus(a), shear_modulus(b)
         assert abs(ma.mu - mb.mu) <= ma.error_bound + mb.error_bound + ROUNDOFF * abs(mb.mu)
+
+
+# -- scenes and the store ------------------------------------------------------------------------
+
+
+def _scene(path, extra="", law='k = "file"'):
+    return (f'[network]\nfile = "{path}"\nboundary = "types"\nboundary_types = [2]\n{extra}\n'
+            f'[law]\n{law}\n[measure]\nquantities = ["lengths", "modulus"]\n')  # fmt: skip
+
+
+def test_a_scene_reads_its_network_and_the_store_keeps_the_file(tmp_path):
+    from lmpnet.run import run_scene
+    from lmpnet.scene import build_network, load_scene
+    from lmpnet.store import Store
+
+    path = tmp_path / "net.data"
+    lammps_network(path)
+    scene = load_scene(_scene(path))
+    assert "own_network" in scene.effects and scene.network.kind == "file"
+    assert load_scene(scene.to_toml()) == scene
+    net = build_network(scene, 0)
+    assert np.array_equal(net.k, lmpnet.read_network(path, boundary=Boundary.types(2)).k)
+    assert np.all(build_network(load_scene(_scene(path, law="k = 2.5")), 0).k == 2.5)
+    report = run_scene(scene, tmp_path / "run.h5", processes=1, progress=False)
+    assert not report.failed
+    store = Store(tmp_path / "run.h5")
+    origin = store.provenance["network_file"]
+    assert origin == {"path": str(path.resolve()), "sha256": readers.sha256(path),
+                      "boundary": "types 2"}  # fmt: skip
+    stored = store.read_realization("seed_00000").mapping()["generate"]
+    assert stored["params"]["sha256"] == origin["sha256"] and stored["kind"] == "file"
+    path.write_text(path.read_text().replace("LAMMPS data file", "LAMMPS data file, edited"))
+    with pytest.raises(ValueError, match="resuming would mix networks"):
+        run_scene(scene, tmp_path / "run.h5", processes=1, progress=False)
+
+
+@pytest.mark.parametrize(
+    "extra, law, message",
+    [
+        ('kind = "I"', 'k = "file"', "network.kind = 'I' with network.file"),
+        ("realizations = 2", 'k = "file"', "a file is one network"),
+        ('boundary_group = "held"', 'k = "file"', "network.boundary_group is for "
+                                                  "network.boundary = 'group', not 'types'"),
+        ("nx = 5", 'k = "file"', "unknown key 'network.nx' with network.file"),
+        ("", 'k = "files"', "law.k = 'files': expected a finite number > 0 or one of 'file'"),
+    ],
+)
+def test_scene_file_errors(tmp_path, extra, law, message):
+    from lmpnet.errors import ParameterError
+    from lmpnet.scene import load_scene
+
+    path = tmp_path / "net.data"
+    path.write_text(DATA)
+    with pytest.raises(ParameterError, match=message):
+        load_scene(_scene(path, extra, law))
+
+
+def test_scene_errors_before_anything_runs(tmp_path):
+    from lmpnet.errors import ParameterError
+    from lmpnet.scene import load_scene
+
+    with pytest.raises(ParameterError, match=r"network: .*missing\.data: no such file"):
+        load_scene(_scene(tmp_path / "missing.data"))
+    with pytest.raises(ParameterError, match=r"law\.k = 'file' needs network\.file"):
+        load_scene('[law]\nk = "file"\n[measure]\nquantities = ["degrees"]')
+    text = f'[network]\nfile = "{tmp_path / "a.data"}"\nboundary = "types"\n'
+    with pytest.raises(ParameterError, match=r"network\.boundary = 'types' needs "
+                                             r"network\.boundary_types"):  # fmt: skip
+        load_scene(text + '[measure]\nquantities = ["degrees"]')
+
+
+def test_scenes_know_the_field_generators():
+    from lmpnet.scene import load_scene, run_realization
+
+    scene = load_scene('[network]\nkind = "mikado"\nn_fibres = 80\nlength = 3.0\nside = 8.0\n'
+                       '[measure]\nquantities = ["degrees"]')  # fmt: skip
+    out = run_realization(scene, None, 0)
+    assert out["generate"]["kind"] == "mikado" and "length_disorder" in scene.effects
+    with pytest.raises(lmpnet.ParameterError, match=r"network\.kind = 'mikado'"):
+        load_scene('[network]\nkind = "mikado"\ndim = 3\n[measure]\nquantities = ["degrees"]')

@@ -222,7 +222,7 @@ STRING_KEYS = _string_keys()
 def test_the_string_keys_are_those_expected():
     expected = {"network.kind", "law.name", "law.D", "engine.name", "engine.min_style",
                 "engine.line", "engine.bond_style", "engine.start", "shear.average",
-                "failure.mode", "failure.until", "law.rest_length", "bending.pairs",
+                "failure.mode", "failure.until", "law.k", "law.rest_length", "bending.pairs",
                 "bending.rest",
                 "measure.quantities"}  # fmt: skip
     assert set(STRING_KEYS) == expected
