@@ -32,6 +32,8 @@ SCRIPTS = {
     "rigidity_threshold": (".png", ".md"),
     "bending_stiffness": (".png", ".md"),
     "three_d_classes": (".png", ".md"),
+    "own_network_lammps": (".png", ".md", ".json"),
+    "own_network_networkx": (".png", ".md", ".json"),
 }
 
 
@@ -106,3 +108,19 @@ def test_quick_run_in_worker_processes(tmp_path):
     assert done.returncode == 0, done.stderr
     record = json.loads((tmp_path / "fig5_laws_per_class.json").read_text())
     assert set(record["rankings"]) >= {"I", "II (100 %)", "III (25 %)", "IV"}
+
+
+def test_own_network_lammps_reads_every_bond_lammps_made(tmp_path, monkeypatch):
+    """Each row: the atoms and bonds LAMMPS reports, then what lmpnet kept of them (every atom
+    and bond joined to a held atom), the engines within their bounds (the script asserts it)."""
+    module = load("own_network_lammps", monkeypatch)
+    module.main(["--quick", "--out", str(tmp_path), "--processes", "1"])
+    text = (tmp_path / "own_network_lammps.md").read_text()
+    table = text[text.index("| seed |"):].split("\n\n")[0].splitlines()[2:]
+    rows = [line.split(" | ") for line in table]
+    assert [row[0] for row in rows] == ["| 0", "| 1"]
+    for row in rows:
+        atoms, bonds = map(int, row[1].split(" / "))
+        nodes, edges = map(int, row[2].split(" / "))
+        dropped = int(row[4].split()[0])
+        assert atoms == 405 and nodes + dropped == atoms and 0 < edges <= bonds

@@ -7,6 +7,7 @@ import warnings
 import networkx as nx
 import numpy as np
 import pytest
+from scipy.spatial import cKDTree
 
 import lmpnet
 from lmpnet import readers
@@ -35,6 +36,7 @@ def lammps_network(path, *, dim=2, periodic=False, tilt=0.0, n=120, side=10.0, s
         f"region box {box}", "create_box 2 box bond/types 2 extra/bond/per/atom 30",
         "mass * 1.0", f"create_atoms 1 random {n} {seed} NULL overlap 0.4 maxtry 200",
         "pair_style zero 1.7", "pair_coeff * *", "bond_style harmonic",
+        "special_bonds lj 0.0 1.0 1.0",  # else the second create_bonds skips 1-3 pairs
         f"bond_coeff 1 0.5 {r0[0]}", f"bond_coeff 2 1.5 {r0[1]}",
         "create_bonds many all all 1 0.0 1.2", "create_bonds many all all 2 1.2 1.7",
         f"region inner block {inner} side out", "set region inner type 2",
@@ -87,6 +89,9 @@ def test_a_file_lammps_wrote_has_lammps_energy(tmp_path, case):
     assert reading.image_flags is not None and reading.image_flags.shape[1] == 3
     if case.get("tilt"):
         assert net.tilt == 2.5 and net.cell == (0.0, 0.0, 10.0, 10.0)
+    if not case.get("periodic"):  # LAMMPS bonded exactly the pairs within 1.7 (scipy's count)
+        pairs = cKDTree(net.positions).query_pairs(1.7)
+        assert {tuple(sorted(e)) for e in net.edges.tolist()} == pairs
 
 
 def test_lmpnet_own_data_file_reads_back_exactly(tmp_path, networks):
