@@ -19,6 +19,7 @@ coefficients and tables (:meth:`Springs.lammps_coefficients`, :meth:`Springs.tab
 the single place where LAMMPS's conventions are converted:
 
     bond_style harmonic:  E = K (r - r0)^2                        K = c2/2, r0 = lt
+                          (and back, reading a file: c2 = 2K, Springs.from_lammps_harmonic)
     bond_style class2:    E = K2 dr^2 + K3 dr^3 + K4 dr^4          K2 = c2/2, K3 = 0, K4 = c4/4
     bond_style table:     rows (r, E(r), F(r) = -dE/dr)
 
