@@ -154,7 +154,7 @@ def read_index_group(path: str | Path, name: str) -> np.ndarray:
 
 def _coefficients(path, sections, comments, bond_coeffs, types: np.ndarray, k: float):
     """``(k, rest_length)`` per bond from harmonic coefficients, or ``(k, 0)`` without any."""
-    table: dict[str, tuple[float, float]] = {}
+    names, values = np.empty(0, dtype=str), np.empty((0, 2))
     if "Bond Coeffs" in sections and bond_coeffs != "ignore":
         style = comments.get("Bond Coeffs", "").split()
         if style[:1] != ["harmonic"]:
@@ -163,28 +163,30 @@ def _coefficients(path, sections, comments, bond_coeffs, types: np.ndarray, k: f
                                "(K r0) only; pass bond_coeffs={type: (K, r0)}, or "
                                "bond_coeffs='ignore' for k on every bond")  # fmt: skip
         rows = sections["Bond Coeffs"]
-        ids = [row.split()[0] for row in rows]
+        names = np.loadtxt(rows, usecols=[0], dtype=str, ndmin=1)
         values = _table(path, "Bond Coeffs", rows, [1, 2], float, ["K", "r0"])
-        table.update(zip(ids, map(tuple, values.tolist()), strict=True))
-    if isinstance(bond_coeffs, Mapping):
-        table.update({str(t): tuple(map(float, c)) for t, c in bond_coeffs.items()})
+    if isinstance(bond_coeffs, Mapping):  # the deck's coefficients win over the file's
+        given = np.array([str(t) for t in bond_coeffs], dtype=str)
+        names = np.concatenate([given, names])
+        values = np.concatenate([np.array([tuple(map(float, c)) for c in bond_coeffs.values()],
+                                          dtype=float).reshape(-1, 2), values])  # fmt: skip
     elif bond_coeffs not in (None, "ignore"):
         raise NetworkError(f"bond_coeffs = {bond_coeffs!r}; expected {{type: (K, r0)}} or 'ignore'")
-    if not table:
+    if not len(names):
         return k, 0.0
-    missing = sorted(set(types.tolist()) - set(table))
-    if missing:
-        raise NetworkError(f"{path}: bond type(s) {', '.join(missing)} have no harmonic "
-                           "coefficients (Bond Coeffs or bond_coeffs)")  # fmt: skip
-    names = sorted(table)
-    c2, lt = Springs.from_lammps_harmonic([table[t] for t in names])
+    names, first = np.unique(names, return_index=True)  # the first of a repeated type wins
+    c2, lt = Springs.from_lammps_harmonic(values[first])
+    where = np.minimum(np.searchsorted(names, types), len(names) - 1)
+    missing = names[where] != types
+    if missing.any():
+        raise NetworkError(f"{path}: bond type(s) {', '.join(sorted(set(types[missing])))} have "
+                           "no harmonic coefficients (Bond Coeffs or bond_coeffs)")  # fmt: skip
     bad = ~(np.isfinite(c2) & (c2 > 0)) | ~(np.isfinite(lt) & (lt >= 0))
     if bad.any():
-        t = names[int(np.flatnonzero(bad)[0])]
-        raise NetworkError(f"{path}: bond type {t}: harmonic coefficients (K, r0) = {table[t]}; "
-                           "expected K > 0 and r0 >= 0")  # fmt: skip
-    of_bond = np.searchsorted(np.array(names), types)
-    return c2[of_bond], lt[of_bond]
+        t = int(np.flatnonzero(bad)[0])
+        raise NetworkError(f"{path}: bond type {names[t]}: harmonic coefficients (K, r0) = "
+                           f"{tuple(values[first][t].tolist())}; expected K > 0 and r0 >= 0")
+    return c2[where], lt[where]
 
 
 def read_data_file(path: Path, rule, options: dict, *, cell, k, bond_coeffs, atom_style, dim):
@@ -211,7 +213,7 @@ def read_data_file(path: Path, rule, options: dict, *, cell, k, bond_coeffs, ato
         rows = np.flatnonzero(atoms[:, 0].astype(np.int64) == ids[repeated[0]])
         raise NetworkError(f"{path}, line {_line(path, 'Atoms', int(order[rows[1]]))} (Atoms): "
                            f"atom ID {ids[repeated[0]]} repeats")  # fmt: skip
-    types = np.array([atom_rows[i].split()[words.index("type")] for i in order])
+    types = np.loadtxt(atom_rows, usecols=[words.index("type")], dtype=str, ndmin=1)[order]
     flags = None
     if flagged:
         n = len(words)
@@ -239,7 +241,7 @@ def read_data_file(path: Path, rule, options: dict, *, cell, k, bond_coeffs, ato
     bonds = _table(path, "Bonds", bond_rows, [0, 2, 3], np.int64, ["bond-ID", "atom1", "atom2"])
     bond_order = np.argsort(bonds[:, 0], kind="stable")
     bonds = bonds[bond_order]
-    bond_types = np.array([bond_rows[i].split()[1] for i in bond_order])
+    bond_types = np.loadtxt(bond_rows, usecols=[1], dtype=str, ndmin=1)[bond_order]
     pairs = bonds[:, 1:]
     where = np.searchsorted(ids, pairs)
     known = (where < len(ids)) & (ids[np.minimum(where, len(ids) - 1)] == pairs)
