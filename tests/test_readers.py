@@ -10,7 +10,7 @@ import pytest
 from scipy.spatial import cKDTree
 
 import lmpnet
-from lmpnet import readers
+from lmpnet import analysis, edge_list, readers
 from lmpnet.engines.lammps.datafile import bond_types, write_data
 from lmpnet.engines.lammps.library import lammps_class
 from lmpnet.errors import DroppedWarning, NetworkError
@@ -247,7 +247,7 @@ def test_a_periodic_looking_file_read_as_held_warns(tmp_path):
 def test_edge_list_round_trip(tmp_path, networks, suffix):
     net = networks["III"].replace(k=np.linspace(0.5, 2.0, networks["III"].n_edges),
                                   rest_length=0.125)  # fmt: skip
-    path = readers.write_edge_list(net, tmp_path / f"net{suffix}")
+    path = edge_list.write_edge_list(net, tmp_path / f"net{suffix}")
     nodes = tmp_path / "net_nodes.csv" if suffix == ".csv" else None
     back = lmpnet.read_network(path, nodes=nodes, boundary="attribute", cell=net.cell)
     for name in ("positions", "edges", "boundary", "k", "rest_length", "l0"):
@@ -334,15 +334,24 @@ def test_engines_agree_on_read_networks(tmp_path, source):
             net = lmpnet.Network.from_networkx(graph, boundary=Boundary.layer(0.08))
         else:
             base = lmpnet.make_network("IV", seed=5, n_nodes=200, side=13.0)
-            path = readers.write_edge_list(base, tmp_path / "edges.csv")
+            path = edge_list.write_edge_list(base, tmp_path / "edges.csv")
             net = lmpnet.read_network(path, nodes=tmp_path / "edges_nodes.csv")
     for law in ("harmonic", "quartic"):
         a = lmpnet.relax(net, law, engine="lammps")
         b = lmpnet.relax(net, law, engine="reference", ftol=1e-11)
         assert a.converged and b.converged
-        assert np.linalg.norm(a.positions - b.positions) <= a.error_bound + b.error_bound
+        bound = a.error_bound + b.error_bound
+        assert np.linalg.norm(a.positions - b.positions) <= bound
         ma, mb = shear_modulus(a), shear_modulus(b)
         assert abs(ma.mu - mb.mu) <= ma.error_bound + mb.error_bound + ROUNDOFF * abs(mb.mu)
+        # The paper's analysis: relaxed lengths (each moves at most by two nodes' errors),
+        # their ranking, and the pores of the drawing (held networks).
+        la, lb = analysis.bond_lengths(a), analysis.bond_lengths(b)
+        assert np.abs(la - lb).max() <= 2 * bound
+        assert analysis.rank(la).best == analysis.rank(lb).best
+        if not net.periodic:
+            pa, pb = analysis.pore_areas(a), analysis.pore_areas(b)
+            assert len(pa) == len(pb) and pa.sum() == pytest.approx(pb.sum(), rel=1e-6)
 
 
 # -- scenes and the store ------------------------------------------------------------------------
@@ -350,7 +359,7 @@ def test_engines_agree_on_read_networks(tmp_path, source):
 
 def _scene(path, extra="", law='k = "file"'):
     return (f'[network]\nfile = "{path}"\nboundary = "types"\nboundary_types = [2]\n{extra}\n'
-            f'[law]\n{law}\n[measure]\nquantities = ["lengths", "modulus"]\n')  # fmt: skip
+            f'[law]\n{law}\n[measure]\nquantities = ["lengths", "pores", "modulus"]\n')  # fmt: skip
 
 
 def test_a_scene_reads_its_network_and_the_store_keeps_the_file(tmp_path):
