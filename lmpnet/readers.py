@@ -311,19 +311,7 @@ def assemble(
         raise NetworkError(f"{where}: no held node has an edge ({int(held.sum())} held by "
                            f"{boundary.describe()}): nothing holds the network")  # fmt: skip
     kept_edges = keep[edges[:, 0]]
-    dropped = {"dropped_nodes": int((~keep).sum()), "dropped_edges": int((~kept_edges).sum()),
-               "dropped_pieces": len(np.unique(labels[~keep]))}  # fmt: skip
-    if dropped["dropped_nodes"]:
-        isolated = int(((~keep) & (degree == 0)).sum())
-        first = int(np.flatnonzero(~keep)[0])
-        what = (f"{dropped['dropped_nodes']} node(s) ({isolated} isolated) and "
-                f"{dropped['dropped_edges']} edge(s) in {dropped['dropped_pieces']} piece(s) "
-                f"{'not in the largest piece' if periodic else 'that touch no held node'}, the "
-                f"first node {node_ids[first]}")  # fmt: skip
-        if strict:
-            raise NetworkError(f"{where}: {what} (strict: nothing is dropped; fix the file or "
-                               "read with strict=False)")  # fmt: skip
-        warnings.warn(f"{where}: dropped {what}", DroppedWarning, stacklevel=3)
+    dropped = _dropped(keep, kept_edges, labels, degree, node_ids, where, periodic, strict)
     index = np.full(n, -1)
     index[keep] = np.arange(int(keep.sum()))
     new_edges = index[edges[kept_edges]]
@@ -347,6 +335,24 @@ def assemble(
         image_flags=None if image_flags is None else np.asarray(image_flags)[keep],
         source=dict(source or {}), **dropped,
     )  # fmt: skip
+
+
+def _dropped(keep, kept_edges, labels, degree, node_ids, where, periodic, strict) -> dict:
+    """The counts of what is not kept; warn about it, or refuse it (``strict``)."""
+    dropped = {"dropped_nodes": int((~keep).sum()), "dropped_edges": int((~kept_edges).sum()),
+               "dropped_pieces": len(np.unique(labels[~keep]))}  # fmt: skip
+    if not dropped["dropped_nodes"]:
+        return dropped
+    isolated = int(((~keep) & (degree == 0)).sum())
+    what = (f"{dropped['dropped_nodes']} node(s) ({isolated} isolated) and "
+            f"{dropped['dropped_edges']} edge(s) in {dropped['dropped_pieces']} piece(s) "
+            f"{'not in the largest piece' if periodic else 'that touch no held node'}, the "
+            f"first node {node_ids[int(np.flatnonzero(~keep)[0])]}")  # fmt: skip
+    if strict:
+        raise NetworkError(f"{where}: {what} (strict: nothing is dropped; fix the file or read "
+                           "with strict=False)")  # fmt: skip
+    warnings.warn(f"{where}: dropped {what}", DroppedWarning, stacklevel=4)
+    return dropped
 
 
 def _edge_values(value, kept: np.ndarray):
