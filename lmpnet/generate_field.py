@@ -31,38 +31,55 @@ import numpy as np
 import shapely
 from scipy.spatial import Delaunay, Voronoi
 
-from lmpnet.generate import _lattice_cell, check_parameter, check_seed, triangular_lattice
+from lmpnet.generate import (
+    _lattice_cell,
+    check_parameter,
+    check_seed,
+    hold_at,
+    triangular_lattice,
+)
 from lmpnet.network import Network
 from lmpnet.readers import held_pieces
 
 __all__ = ["MODELS", "crossings", "delaunay", "diluted_lattice", "fibres", "mikado", "voronoi"]
 
 
-def _held_network(positions, edges, held, **fields) -> Network:
-    """The network of what is joined to a held node (nodes renumbered in order)."""
+def _held_network(positions, edges, held, held_positions=None, **fields) -> Network:
+    """The network of what is joined to a held node (nodes renumbered in order);
+    ``held_positions``: one row per held node of ``held``, or None."""
     keep, _ = held_pieces(len(positions), edges, held)
     index = np.full(len(positions), -1)
     index[keep] = np.arange(int(keep.sum()))
     kept = keep[edges[:, 0]]
-    return Network(positions[keep], index[edges[kept]], held[keep], **fields)
+    if held_positions is not None:
+        held_positions = held_positions[keep[held]]
+    return Network(positions[keep], index[edges[kept]], held[keep],
+                   held_positions=held_positions, **fields)  # fmt: skip
 
 
 def diluted_lattice(
-    seed: int, nx: int = 50, ny: int = 58, p: float = 0.8, dl: float = 0.0
+    seed: int,
+    nx: int = 50,
+    ny: int = 58,
+    p: float = 0.8,
+    dl: float = 0.0,
+    boundary_at: str = "lattice",
 ) -> Network:
     """The bond-diluted triangular lattice: class I's lattice, each bond kept with probability
     ``p`` (one uniform draw per bond, after class I's node displacements in ``[-dl, dl]^2``),
-    pieces that touch no held node removed."""
+    pieces that touch no held node removed. With ``dl > 0`` the boundary is held as class I's
+    (``boundary_at``: at its lattice sites, or ``"perturbed"``)."""
     seed = check_seed(seed)
     check_parameter("p", p, lo=0.0, hi=1.0, lo_open=True)
     check_parameter("dl", dl, lo=0.0)
-    positions, edges, held = triangular_lattice(nx, ny)
+    lattice, edges, held = triangular_lattice(nx, ny)
     rng = np.random.default_rng(seed)
-    positions = positions + rng.uniform(-dl, dl, size=positions.shape)
+    positions = lattice + rng.uniform(-dl, dl, size=lattice.shape)
     kept = rng.random(len(edges)) < p
-    return _held_network(positions, edges[kept], held, cell=_lattice_cell(nx, ny),
-                         kind="diluted", params={"nx": nx, "ny": ny, "p": float(p),
-                                                 "dl": float(dl)}, seed=seed)  # fmt: skip
+    params = {"nx": nx, "ny": ny, "p": float(p), "dl": float(dl), "boundary_at": boundary_at}
+    return _held_network(positions, edges[kept], held, hold_at(lattice, held, boundary_at),
+                         cell=_lattice_cell(nx, ny), kind="diluted", params=params,
+                         seed=seed)  # fmt: skip
 
 
 def fibres(rng: np.random.Generator, n_fibres: int, length: float, side: float) -> np.ndarray:

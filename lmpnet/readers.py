@@ -265,6 +265,7 @@ def assemble(
     image_flags: np.ndarray | None = None,
     per_edge: Mapping[str, Any] | None = None,
     fields: Mapping[str, Any] | None = None,
+    held_at: np.ndarray | None = None,
 ) -> Reading:
     """The :class:`Reading` of nodes and edges read from ``where``: the boundary chosen by
     ``boundary``, what touches no held node dropped (or refused with ``strict``), validated.
@@ -278,6 +279,8 @@ def assemble(
         attributes: per-node arrays the rules read (``types``, ``group``, ``boundary``).
         per_edge: more per-edge Network fields (``l0``, ``stiffness_disorder``); fields: more
             Network fields (``kind``, ``seed``).
+        held_at: ``(N, d)`` where each node is held if it is (rows of the others unused), or
+            None: held where they are (:attr:`~lmpnet.network.Network.held_positions`).
     """
     positions = np.asarray(positions, dtype=float)
     edges = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
@@ -322,6 +325,9 @@ def assemble(
     values = {"k": k, "rest_length": rest_length, **(per_edge or {})}
     values = {name: _edge_values(value, kept_edges) for name, value in values.items()}
     values.update({"kind": "file" if source and "file" in source else "custom", **(fields or {})})
+    if held_at is not None:  # (periodic: if the node chosen to hold has a place to be held)
+        rows = np.asarray(held_at, dtype=float)[keep & held]
+        values["held_positions"] = rows if np.isfinite(rows).all() else None
     try:
         network = Network(
             positions[keep], new_edges, held[keep], cell=cell, params=params, l_tri=l_tri,
@@ -517,13 +523,20 @@ def from_networkx(
     if all("stiffness_disorder" in data for _, _, data in edge_list):
         per_edge["stiffness_disorder"] = edge_values("stiffness_disorder", 0.0).astype(bool)
     fields = {name: graph.graph[name] for name in ("kind", "seed") if name in graph.graph}
+    held_at = None
+    at = [graph.nodes[v].get("held_at") for v in nodes]
+    if rule.rule in ("attribute", "periodic") and any(a is not None for a in at) and all(
+        a is not None for a, h in zip(at, held, strict=True) if h
+    ):
+        held_at = np.array([a if a is not None else np.full(positions.shape[1], np.nan)
+                            for a in at], dtype=float)  # fmt: skip
     reading = assemble(
         positions, edges, boundary=rule, where="graph", cell=cell,
         tilt=float(graph.graph.get("tilt", 0.0)), k=edge_values(k, 1.0),
         rest_length=edge_values(rest_length, 0.0), node_ids=np.array(nodes, dtype=object),
         attributes={"boundary": np.array(held, dtype=bool)} if rule.rule == "attribute" else {},
         strict=strict, source={"format": "networkx"}, l_tri=l_tri, per_edge=per_edge,
-        fields=fields,
+        fields=fields, held_at=held_at,
     )  # fmt: skip
     network = reading.network
     if rule.rule == "periodic" and all(i is not None for i in images) and len(images) == len(

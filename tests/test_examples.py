@@ -34,7 +34,10 @@ SCRIPTS = {
     "three_d_classes": (".png", ".md"),
     "own_network_lammps": (".png", ".md", ".json"),
     "own_network_networkx": (".png", ".md", ".json"),
+    "reproduction": (),
 }
+FILES = {"reproduction": ("REPRODUCTION.md", "reproduction.json")}
+"""Scripts whose files are not named after them."""
 
 
 def load(name: str, monkeypatch):
@@ -54,7 +57,7 @@ def test_every_script_is_tested():
 def test_quick_run_writes_its_files(name, tmp_path, monkeypatch, capsys):
     load(name, monkeypatch).main(["--quick", "--out", str(tmp_path), "--processes", "1"])
     written = sorted(p.name for p in tmp_path.iterdir())
-    assert written == sorted(name + suffix for suffix in SCRIPTS[name])
+    assert written == sorted(FILES.get(name, [name + suffix for suffix in SCRIPTS[name]]))
     if ".png" in SCRIPTS[name]:
         assert (tmp_path / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     out = capsys.readouterr().out
@@ -63,6 +66,9 @@ def test_quick_run_writes_its_files(name, tmp_path, monkeypatch, capsys):
         record = json.loads((tmp_path / f"{name}.json").read_text())
         assert record["quick"] and record["realizations"] == 2 and record["engine"] == "lammps"
         for ranking in record["rankings"].values():
+            if "unranked" in ranking:  # a constant sample (class I's lengths: the lattice)
+                assert "is constant" in ranking["unranked"]
+                continue
             fits = ranking["fits"]
             assert ranking["best"] == fits[0]["law"]
             assert {"qq_r", "ks_D", "ad_A2", "ad_critical_5pct"} <= set(fits[0])

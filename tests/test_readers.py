@@ -288,6 +288,11 @@ def test_from_networkx_inverts_to_networkx(kind):
     for name in same:
         assert np.array_equal(getattr(back, name), getattr(net, name)), name
     assert (back.kind, back.seed, back.cell, back.tilt) == (net.kind, net.seed, net.cell, net.tilt)
+    if net.held_positions is None:
+        assert back.held_positions is None
+    else:  # held at the lattice sites (classes I-III), not where the nodes are
+        assert np.array_equal(back.held_positions, net.held_positions)
+        assert not np.array_equal(back.start_positions, back.positions)
     if net.periodic:  # an undirected graph keeps no edge direction: the same springs
         flip = back.edges[:, 0] != net.edges[:, 0]
         assert np.array_equal(np.where(flip[:, None], back.edges[:, ::-1], back.edges), net.edges)
