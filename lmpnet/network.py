@@ -467,16 +467,25 @@ class Network:
     def to_networkx(self, positions: np.ndarray | None = None):
         """The network as a ``networkx.Graph``.
 
-        Nodes carry ``pos`` (a tuple of ``d`` coordinates) and ``boundary``; edges carry ``k``,
+        Nodes carry ``pos`` (a tuple of ``d`` coordinates) and ``boundary`` (held nodes also
+        ``held_at``, their :attr:`held_positions` row, when there are any); edges carry ``k``,
         ``l0``, ``rest_length``, ``stiffness_disorder``, ``index`` (the edge's row in
-        ``edges``) and, periodic, ``image`` (its cell shift). Angles are not exported.
+        ``edges``) and, periodic, ``image`` (its cell shift); the graph carries ``kind``,
+        ``seed``, ``cell`` and, periodic, ``tilt``. Angles are not exported.
+        :meth:`from_networkx` reads it back.
         """
         import networkx as nx
 
         x = self.positions if positions is None else self.check_positions(positions)
-        graph = nx.Graph(kind=self.kind, seed=self.seed, cell=self.cell)
+        tilt = {"tilt": self.tilt} if self.periodic else {}
+        graph = nx.Graph(kind=self.kind, seed=self.seed, cell=self.cell, **tilt)
+        held_at = {}
+        if self.held_positions is not None:  # where held nodes are held, when not where they are
+            held_at = dict(zip(np.flatnonzero(self.boundary).tolist(),
+                               map(tuple, self.held_positions.tolist()), strict=True))  # fmt: skip
         for i in range(self.n_nodes):
-            graph.add_node(i, pos=tuple(map(float, x[i])), boundary=bool(self.boundary[i]))
+            at = {"held_at": held_at[i]} if i in held_at else {}
+            graph.add_node(i, pos=tuple(map(float, x[i])), boundary=bool(self.boundary[i]), **at)
         for b, (i, j) in enumerate(self.edges.tolist()):
             image = {} if self.images is None else {"image": tuple(self.images[b].tolist())}
             graph.add_edge(
@@ -490,6 +499,15 @@ class Network:
                 **image,
             )
         return graph
+
+    @classmethod
+    def from_networkx(cls, graph, pos="pos", **options) -> Network:
+        """A network from a ``networkx`` graph, the inverse of :meth:`to_networkx`; see
+        :func:`lmpnet.readers.from_networkx` for ``pos`` and the ``options`` (``boundary``,
+        ``strict``, ``cell``, ``k``, ``rest_length``)."""
+        from lmpnet.readers import from_networkx
+
+        return from_networkx(graph, pos, **options)
 
     def __reduce__(self):
         # Pickle (for worker processes) through the validating constructor; proxies become dicts.

@@ -19,6 +19,7 @@ coefficients and tables (:meth:`Springs.lammps_coefficients`, :meth:`Springs.tab
 the single place where LAMMPS's conventions are converted:
 
     bond_style harmonic:  E = K (r - r0)^2                        K = c2/2, r0 = lt
+                          (and back, reading a file: c2 = 2K, Springs.from_lammps_harmonic)
     bond_style class2:    E = K2 dr^2 + K3 dr^3 + K4 dr^4          K2 = c2/2, K3 = 0, K4 = c4/4
     bond_style table:     rows (r, E(r), F(r) = -dE/dr)
 
@@ -297,6 +298,20 @@ class Springs:
         if style == "class2":
             return np.column_stack([self.lt, 0.5 * self.c2, np.zeros_like(self.c2), 0.25 * self.c4])
         raise ParameterError(f"style = {style!r}; expected 'harmonic' or 'class2'")
+
+    @staticmethod
+    def from_lammps_harmonic(coefficients: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(c2, lt)`` of ``bond_style harmonic`` coefficient rows ``(K, r0)``: the inverse of
+        :meth:`lammps_coefficients` (``E = K (r - r0)^2``, so ``c2 = 2 K``, ``lt = r0``).
+
+        A network read this way has ``k = c2`` at ``D = l0`` (``stiffness_disorder`` False), so
+        its harmonic law is LAMMPS's energy exactly.
+        """
+        coefficients = np.asarray(coefficients, dtype=float)
+        if coefficients.ndim != 2 or coefficients.shape[1] != 2:
+            raise ParameterError(f"harmonic coefficients: shape {coefficients.shape}; expected "
+                                 "(T, 2) rows (K, r0)")  # fmt: skip
+        return 2.0 * coefficients[:, 0], coefficients[:, 1].copy()
 
     @staticmethod
     def tabulate(r: np.ndarray, c2: float, c4: float, lt: float) -> tuple[np.ndarray, np.ndarray]:
