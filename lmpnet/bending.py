@@ -44,7 +44,7 @@ fibres) the energy is smooth at ``theta = pi``.
 ``E = K (theta - theta0)^2`` with ``theta0`` in degrees, so ``K = kb / 2`` and
 ``theta0_deg = 180 theta0 / pi`` (:meth:`Bending.lammps_coefficients`). LAMMPS computes
 ``theta = acos(c)`` and divides by ``sin(theta)`` clamped below at 0.001: within ~1e-3 rad of
-straight its forces are too small by the factor ``sin(theta) / 0.001`` (LAMMPS-NOTES-bending.md).
+straight its forces are too small by the factor ``sin(theta) / 0.001`` (docs/lammps-notes.md).
 
 **Choosing the angles** (:func:`choose_angles`): ``"consecutive"``, every pair of arms
 consecutive in angular order around a node (``d`` pairs at a node of degree ``d >= 3``, one at
@@ -325,7 +325,7 @@ class Bending:
     def lammps_clamped(self, x: np.ndarray) -> np.ndarray:
         """``(A,)`` bool: angles whose LAMMPS force is too small at ``x``, by the factor
         ``sin(theta) / 0.001`` (``sin(theta) < 0.001`` and ``theta != theta0``; measured,
-        LAMMPS-NOTES-bending.md)."""
+        docs/lammps-notes.md)."""
         theta = self.theta(x)
         return (np.sin(theta) < LAMMPS_SIN_CLAMP) & (theta != self.theta0)
 

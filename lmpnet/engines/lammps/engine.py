@@ -113,7 +113,7 @@ class LammpsOptions:
 
     Attributes:
         min_style: LAMMPS ``min_style``: cg (default, fastest here), hftn, sd, fire, quickmin.
-        etol: ``minimize`` energy tolerance (0: off; a poor criterion, LAMMPS-NOTES.md).
+        etol: ``minimize`` energy tolerance (0: off; a poor criterion, docs/lammps-notes.md).
         maxiter: ``minimize`` iteration limit.
         maxeval: ``minimize`` force-evaluation limit (LAMMPS's fire and quickmin ignore it, so
             lmpnet caps their iterations at it: one evaluation per iteration).

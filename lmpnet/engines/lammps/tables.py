@@ -2,7 +2,7 @@
 
 One file holds one section per bond type (keyword ``T<type>``), each ``N`` rows ``i r E F`` on
 ``r`` in ``[0, r_max]`` with ``F = -dE/dr`` and the end derivatives ``dF/dr`` given (``FP``), all
-written with ``%.17g`` (``%.6g`` makes cg stall, LAMMPS-NOTES.md).
+written with ``%.17g`` (``%.6g`` makes cg stall, docs/lammps-notes.md).
 
 Two LAMMPS traps, and how they are kept away:
 
