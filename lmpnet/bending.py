@@ -308,7 +308,7 @@ class Bending:
 
     def force_floor_terms(self, x: np.ndarray) -> np.ndarray:
         r"""``(N,)`` squared round-off scale of the angle forces per node, for
-        :func:`lmpnet.relaxation.force_floor`: each angle adds
+        :func:`lmpnet.springs.force_floor`: each angle adds
         ``(|f| + kappa |x|_max)^2`` to its three nodes, with ``|f| = kb |dtheta| (1/|a| + 1/|b|)``
         and ``kappa = kb (1/|a| + 1/|b|)^2 + kb |dtheta| (1/|a|^2 + 1/|b|^2)`` (a bound on the
         norm of its Hessian block) and ``|x|_max`` the largest coordinate of its nodes."""

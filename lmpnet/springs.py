@@ -27,6 +27,9 @@ A network with angles (bending rigidity, :mod:`lmpnet.bending`) adds their energ
 carries them as ``bending`` and :meth:`Springs.energy`, :meth:`Springs.forces`,
 :meth:`Springs.hessian` and :meth:`Springs.hessian_bound` include it. Without angles
 ``bending`` is None and nothing is computed for it.
+
+Springs at positions: :func:`interior_force` (the residual every relaxation is judged by) and
+:func:`force_floor` (its round-off floor), used by both engines and by :func:`lmpnet.relax`.
 """
 
 from __future__ import annotations
@@ -45,6 +48,8 @@ __all__ = [
     "LAWS",
     "Springs",
     "check_law",
+    "force_floor",
+    "interior_force",
     "spring_curvature",
     "spring_energy",
     "spring_tension",
@@ -317,3 +322,51 @@ class Springs:
     def tabulate(r: np.ndarray, c2: float, c4: float, lt: float) -> tuple[np.ndarray, np.ndarray]:
         """Energy ``E(r)`` and LAMMPS table force ``F(r) = -dE/dr`` of one spring at ``r``."""
         return spring_energy(r, c2, c4, lt), -spring_tension(r, c2, c4, lt)
+
+
+def interior_force(springs: Springs, network: Network, positions: np.ndarray):
+    """The interior node forces ``(M, 2)``, their largest norm and their 2-norm."""
+    f = springs.forces(positions)[network.interior]
+    norms = np.linalg.norm(f, axis=1)
+    return f, float(norms.max(initial=0.0)), float(np.linalg.norm(f))
+
+
+def force_floor(springs: Springs, network: Network, positions: np.ndarray) -> float:
+    r"""Estimated round-off floor of the interior force 2-norm near ``positions``.
+
+    Rounding a coordinate ``x`` to a double moves it by up to ``eps |x|``, which changes the
+    force of a spring by its stiffness times that; the force sum itself errs by ``eps |t|``.
+    With :math:`\kappa_b = \max(|e''(l_b)|, |t_b / l_b|)` (the spring's largest Hessian
+    eigenvalue) and :math:`|x|_b` the largest coordinate of its two nodes,
+
+    .. math::
+
+        F_\text{floor} = \epsilon \Big(\sum_{i\ \text{interior}} \sum_{b \ni i}
+            (|t_b| + \kappa_b |x|_b)^2\Big)^{1/2}.
+
+    An estimate, not a bound. Measured on classes I-IV (both laws), stiffness contrast 1e6,
+    and a network shifted 1000 l_tri from the origin: LAMMPS cg/hftn stalled at 0.4-0.6 of it,
+    the exact sparse solve (harmonic) lands at 1.2-3 times it, Newton at 0.4-0.65 times it. A
+    ``ftol`` below it may not be reachable by any engine; well below it, it is not.
+
+    Angles (bending) add the same kind of term per angle and node
+    (:meth:`lmpnet.bending.Bending.force_floor_terms`: force magnitude plus a bound on the norm
+    of the angle's Hessian block times the coordinates' magnitude).
+    """
+    x = np.asarray(positions, dtype=float)
+    d = springs.bond_vectors(x)
+    l = np.linalg.norm(d, axis=1)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        t = springs.bond_tension(l)
+        # t / l; for lt = 0 it is c2 + c4 l^2, finite also at l = 0.
+        t_over_l = np.where(l > 0, t / np.where(l > 0, l, 1.0), springs.c2 + springs.c4 * l * l)
+        kappa = np.maximum(np.abs(springs.bond_curvature(l)), np.abs(t_over_l))
+        reach = np.abs(x).max(axis=1)
+        i, j = network.edges[:, 0], network.edges[:, 1]
+        term = (np.abs(t) + kappa * np.maximum(reach[i], reach[j])) ** 2
+    total = np.zeros(network.n_nodes)
+    np.add.at(total, i, term)
+    np.add.at(total, j, term)
+    if springs.bending is not None:
+        total += springs.bending.force_floor_terms(x)
+    return float(np.finfo(float).eps * np.sqrt(total[network.interior].sum()))

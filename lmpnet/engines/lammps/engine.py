@@ -40,7 +40,7 @@ hftn 0.12 -> hftn 0.10 -> fire 1e-5 (18338 iterations, 11 s).
 Each attempt is capped at ``attempt_maxeval`` force evaluations (the paper's networks need fewer
 than 2000); ``maxiter``, ``maxeval`` and ``timeout`` are budgets for all attempts together, and
 nothing is retried once the budget is spent, the residual is at the round-off floor
-(:func:`lmpnet.relaxation.force_floor`), or 8 attempts were made. Attempts after the first run
+(:func:`lmpnet.springs.force_floor`), or 8 attempts were made. Attempts after the first run
 with ``etol = 0`` (they aim at ``ftol``). A LAMMPS error in the first attempt is raised; in a
 later one it is recorded and ends the recovery. Every attempt is recorded
 (``options["attempts"]``: min_style, why, iterations, evaluations, force_norm, stop_reason,
@@ -74,7 +74,7 @@ from lmpnet.engines.lammps.tables import (
 )
 from lmpnet.errors import LammpsError, NetworkError, ParameterError
 from lmpnet.network import Network
-from lmpnet.springs import LAMMPS_STYLES, Springs
+from lmpnet.springs import LAMMPS_STYLES, Springs, force_floor, interior_force
 
 __all__ = [
     "MIN_STYLES",
@@ -503,7 +503,6 @@ def relax(network: Network, springs: Springs, start: np.ndarray, *, ftol: float,
     iterations, ...), from the attempt with the smallest residual; ``options["attempts"]``
     lists every attempt.
     """
-    from lmpnet.relaxation import force_floor, interior_force
 
     opts = LammpsOptions.from_kwargs(options)
     own_folder = opts.workdir is None
