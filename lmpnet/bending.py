@@ -46,10 +46,8 @@ fibres) the energy is smooth at ``theta = pi``.
 ``theta = acos(c)`` and divides by ``sin(theta)`` clamped below at 0.001: within ~1e-3 rad of
 straight its forces are too small by the factor ``sin(theta) / 0.001`` (docs/lammps-notes.md).
 
-**Choosing the angles** (:func:`choose_angles`): ``"consecutive"``, every pair of arms
-consecutive in angular order around a node (``d`` pairs at a node of degree ``d >= 3``, one at
-degree 2); ``"straight"``, every pair of arms at a node whose initial angle is within
-``max_deviation`` of pi (the fibres of a lattice: opposite arms).
+The angles are chosen by :func:`lmpnet.angles.choose_angles` (the geometry of angles,
+which the network needs as well, lives in :mod:`lmpnet.angles`).
 """
 
 from __future__ import annotations
@@ -60,115 +58,35 @@ from typing import TYPE_CHECKING
 import numpy as np
 import scipy.sparse as sp
 
-from lmpnet.errors import ParameterError
+from lmpnet.angles import (
+    DEFAULT_MAX_DEVIATION,
+    PAIRS,
+    angles_at,
+    arms,
+    choose_angles,
+    signed_angles,
+)
 
 if TYPE_CHECKING:
     from lmpnet.network import Network
 
-__all__ = ["PAIRS", "Bending", "angle_energy", "angles_at", "choose_angles"]
-
-PAIRS = ("consecutive", "straight")
-"""Which pairs of arms at a node get an angle (see :func:`choose_angles`)."""
+__all__ = [
+    "DEFAULT_MAX_DEVIATION",
+    "PAIRS",
+    "Bending",
+    "angle_energy",
+    "angles_at",
+    "choose_angles",
+]
 
 LAMMPS_SIN_CLAMP = 0.001
 """``SMALL`` of LAMMPS's angle_harmonic.cpp: it divides by ``max(sin(theta), 0.001)``."""
-
-DEFAULT_MAX_DEVIATION = np.pi / 6
-"""``"straight"`` pairs: initial angle within 30 degrees of pi by default."""
 
 
 def angle_energy(theta, kb, theta0):
     """Energy of one angle: ``e = kb (theta - theta0)^2 / 2``."""
     d = theta - theta0
     return 0.5 * kb * d * d
-
-
-def _arms(x: np.ndarray, angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``(A, 2)`` arms ``a = x_i - x_c`` and ``b = x_j - x_c``."""
-    centre = x[angles[:, 1]]
-    return x[angles[:, 0]] - centre, x[angles[:, 2]] - centre
-
-
-def _signed(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``(A,)`` signed angle ``s = atan2(a x b, a . b)`` from ``a`` to ``b``, in ``(-pi, pi]``."""
-    cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
-    dot = a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1]
-    return np.arctan2(cross, dot)
-
-
-def angles_at(positions: np.ndarray, angles: np.ndarray) -> np.ndarray:
-    """``(A,)`` unsigned angles ``theta`` in ``[0, pi]`` of the triplets ``(A, 3)`` at
-    ``positions`` ``(N, 2)``."""
-    a, b = _arms(np.asarray(positions, dtype=float), np.asarray(angles))
-    return np.abs(_signed(a, b))
-
-
-def _half_edges(positions: np.ndarray, edges: np.ndarray):
-    """Both directions of every edge sorted by centre node, then polar angle of the arm.
-
-    Returns ``centre (2E,)``, ``other (2E,)``, ``start (2E,)`` (first row of the centre's
-    group) and ``degree (2E,)`` (the centre's group size), in that order.
-    """
-    centre = np.concatenate([edges[:, 0], edges[:, 1]])
-    other = np.concatenate([edges[:, 1], edges[:, 0]])
-    arm = positions[other] - positions[centre]
-    phi = np.arctan2(arm[:, 1], arm[:, 0])
-    order = np.lexsort((other, phi, centre))  # ties in phi (overlapping arms) by node index
-    centre, other = centre[order], other[order]
-    first = np.r_[True, centre[1:] != centre[:-1]]
-    starts = np.flatnonzero(first)
-    sizes = np.diff(np.r_[starts, len(centre)])
-    group = np.cumsum(first) - 1
-    return centre, other, starts[group], sizes[group]
-
-
-def choose_angles(
-    positions: np.ndarray,
-    edges: np.ndarray,
-    pairs: str = "consecutive",
-    max_deviation: float = DEFAULT_MAX_DEVIATION,
-) -> np.ndarray:
-    """``(A, 3)`` int triplets ``(i, c, j)`` of arms meeting at a node ``c``.
-
-    Args:
-        positions: ``(N, 2)`` node positions (the initial ones: they decide the order and, for
-            ``"straight"``, which pairs are straight).
-        edges: ``(E, 2)`` node indices of the springs.
-        pairs: ``"consecutive"``: each arm with the next one counter-clockwise around ``c``
-            (``d`` pairs at a node of degree ``d >= 3``, the one pair at degree 2, none at
-            degree 1); ``"straight"``: every pair of arms at ``c`` with
-            ``|theta - pi| <= max_deviation`` (one arm may belong to several such pairs if
-            ``max_deviation`` is large).
-        max_deviation: radians, for ``"straight"`` only, in ``[0, pi]``.
-
-    Triplets come sorted by centre node, then by the polar angle of arm ``i`` (deterministic).
-    No per-angle Python loop: ``"straight"`` loops over the offsets up to the largest degree.
-    """
-    if pairs not in PAIRS:
-        raise ParameterError(f"pairs = {pairs!r}; expected one of {', '.join(map(repr, PAIRS))}")
-    if not (np.isfinite(max_deviation) and 0 <= max_deviation <= np.pi):
-        raise ParameterError(f"max_deviation = {max_deviation!r}; expected radians in [0, pi]")
-    x = np.asarray(positions, dtype=float)
-    edges = np.asarray(edges, dtype=np.int64)
-    centre, other, start, degree = _half_edges(x, edges)
-    row = np.arange(len(centre))
-    rank = row - start  # position of the arm in its centre's angular order
-    if pairs == "consecutive":
-        nxt = start + (rank + 1) % np.maximum(degree, 1)
-        use = (degree >= 3) | ((degree == 2) & (rank == 0))
-        p, q = row[use], nxt[use]
-        return np.column_stack([other[p], centre[p], other[q]])
-    found = []
-    for m in range(1, int(degree.max(initial=0))):
-        p = row[rank + m < degree]
-        q = p + m
-        triplets = np.column_stack([other[p], centre[p], other[q]])
-        straight = np.abs(angles_at(x, triplets) - np.pi) <= max_deviation
-        found.append(np.column_stack([p[straight], triplets[straight]]))
-    if not found:
-        return np.empty((0, 3), dtype=np.int64)
-    rows = np.concatenate(found)
-    return rows[np.argsort(rows[:, 0], kind="stable"), 1:]
 
 
 def _polar_gradient(a: np.ndarray, r2: np.ndarray) -> np.ndarray:
@@ -221,8 +139,8 @@ class Bending:
 
     def _first_order(self, x: np.ndarray):
         """Arms, squared arm lengths, ``sigma``, ``theta - theta0`` and ``g(a), g(b)``."""
-        a, b = _arms(x, self.angles)
-        s = _signed(a, b)
+        a, b = arms(x, self.angles)
+        s = signed_angles(a, b)
         sigma = np.where(s >= 0, 1.0, -1.0)
         ra2, rb2 = np.einsum("ai,ai->a", a, a), np.einsum("ai,ai->a", b, b)
         return a, b, ra2, rb2, sigma, np.abs(s) - self.theta0
@@ -260,7 +178,7 @@ class Bending:
         r"""``(2, 2)`` virial ``W = sum_angles a (x) f_i + b (x) f_j`` (``sum_n x_n (x) f_n``
         over each angle's nodes, translation-free since its forces sum to zero). The stress of
         the angles is ``-W / A`` (tension positive, as the springs' in :mod:`lmpnet.shear`)."""
-        a, b = _arms(x, self.angles)
+        a, b = arms(x, self.angles)
         f_i, f_j = self.arm_forces(x)
         return np.einsum("ak,al->kl", a, f_i) + np.einsum("ak,al->kl", b, f_j)
 

@@ -28,6 +28,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
+from lmpnet.angles import DEFAULT_MAX_DEVIATION, angles_at, choose_angles
 from lmpnet.errors import NetworkError
 
 __all__ = ["Network"]
@@ -372,28 +373,26 @@ class Network:
             kb: bending stiffness (energy/rad^2), a scalar or one per chosen angle, >= 0;
                 angles with ``kb = 0`` are left out (``kb = 0`` everywhere: no angles at all,
                 exactly the network without bending).
-            pairs: ``"consecutive"`` or ``"straight"`` (:func:`lmpnet.bending.choose_angles`).
+            pairs: ``"consecutive"`` or ``"straight"`` (:func:`lmpnet.angles.choose_angles`).
             max_deviation: radians from pi of a ``"straight"`` pair (default 30 degrees).
             theta0: rest angles, one per chosen angle; default the initial angles.
 
         Any angles the network had are replaced.
         """
-        from lmpnet import bending
-
         if max_deviation is None:
-            max_deviation = bending.DEFAULT_MAX_DEVIATION
+            max_deviation = DEFAULT_MAX_DEVIATION
         elif pairs != "straight":
             raise NetworkError(f"max_deviation = {max_deviation!r} is for pairs = 'straight' only")
-        angles = bending.choose_angles(self.positions, self.edges, pairs, max_deviation)
-        kb = _per_edge("kb", kb, len(angles), float, 0.0, per="chosen angle")
+        chosen = choose_angles(self.positions, self.edges, pairs, max_deviation)
+        kb = _per_edge("kb", kb, len(chosen), float, 0.0, per="chosen angle")
         bad = ~(np.isfinite(kb) & (kb >= 0))
         if bad.any():
             a = _first_bad(bad)
             raise NetworkError(f"kb[{a}] = {float(kb[a])!r}; bending stiffness must be >= 0")
         keep = kb > 0
         if theta0 is not None:
-            theta0 = _per_edge("theta0", theta0, len(angles), float, 0.0, "chosen angle")[keep]
-        return dataclasses.replace(self, angles=angles[keep], bending_k=kb[keep], theta0=theta0)
+            theta0 = _per_edge("theta0", theta0, len(chosen), float, 0.0, "chosen angle")[keep]
+        return dataclasses.replace(self, angles=chosen[keep], bending_k=kb[keep], theta0=theta0)
 
     def keep_edges(self, keep: np.ndarray, **changes) -> Network:
         """A validated copy with only the edges selected by ``keep`` (mask or indices).
@@ -550,8 +549,6 @@ def _has_edges(keys: np.ndarray, pairs: np.ndarray, n: int) -> np.ndarray:
 
 def _check_angles(n, edges, positions, angles, bending_k, theta0):
     """Validated ``angles (A, 3)``, ``bending_k (A,)``, ``theta0 (A,)`` (module docstring)."""
-    from lmpnet.bending import angles_at
-
     angles = np.empty((0, 3), dtype=np.int64) if angles is None else np.asarray(angles)
     if angles.size == 0:
         angles = np.empty((0, 3), dtype=np.int64)
