@@ -1,6 +1,6 @@
 """The four classes in three dimensions: relaxed bond lengths and shear moduli.
 
-The 3D analogues of the paper's classes (lmpnet.generate3d: a perturbed fcc lattice of 2048
+The 3D analogues of the paper's classes (lmpnet.generate.space: a perturbed fcc lattice of 2048
 nodes with its faces held, 100 % stiffness disorder, 25 % of the edges deleted keeping degree
 >= 4, and 1700 random nodes joined to their 6 nearest neighbours), relaxed on LAMMPS with
 linear (harmonic) and nonlinear (quartic) springs of zero rest length. Left: the pooled relaxed

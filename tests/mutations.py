@@ -56,7 +56,8 @@ def _t(*ids: str) -> tuple[str, ...]:
 
 FITS, SHEAR, RELAX = "lmpnet/analysis/fits.py", "lmpnet/shear.py", "lmpnet/relaxation.py"
 SPRINGS, OUTPUT = "lmpnet/springs.py", "lmpnet/engines/lammps/output.py"
-GENERATE, FAILURE = "lmpnet/generate.py", "lmpnet/failure.py"
+LATTICES, STEPS = "lmpnet/generate/plane.py", "lmpnet/generate/steps.py"
+FAILURE = "lmpnet/failure.py"
 
 # Test ids (under tests/) that kill several mutations.
 SOFT_MODE = "test_relaxation.py::test_error_bound_is_reached_when_the_residual_is_the_softest_mode"
@@ -245,14 +246,14 @@ MUTATIONS = (
     ),
     Mutation(
         "mu0 = sqrt(3) k / 2 (not / 4)",
-        GENERATE,
+        LATTICES,
         "LATTICE_MODULUS = {2: np.sqrt(3.0) / 4.0,",
         "LATTICE_MODULUS = {2: np.sqrt(3.0) / 2.0,",
         _t(f"{LATTICE}[reference]"),
     ),
     Mutation(
         "lattice cell height ny rows (not ny - 1)",
-        GENERATE,
+        LATTICES,
         "return (0.0, 0.0, nx - 0.5, (ny - 1) * ROW_HEIGHT)",
         "return (0.0, 0.0, nx - 0.5, ny * ROW_HEIGHT)",
         _t(f"{LATTICE}[reference]"),
@@ -333,9 +334,9 @@ MUTATIONS = (
     # -- generation, pores, resume, plan -----------------------------------------------------------
     Mutation(
         "deletion leaves degree min_degree - 1",
-        GENERATE,
-        "if degree[i] > min_degree and degree[j] > min_degree:",
-        "if degree[i] >= min_degree and degree[j] >= min_degree:",
+        STEPS,
+        "if degree[i] > min_degree and degree[j] > min_degree and open_[i] and open_[j]:",
+        "if degree[i] >= min_degree and degree[j] >= min_degree and open_[i] and open_[j]:",
         _t("test_generate.py::test_class_iii_degree_rule"),
     ),
     Mutation(

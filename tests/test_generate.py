@@ -252,7 +252,7 @@ def test_class_iii_deletion_never_cuts_a_piece_off():
 
 
 def test_still_held_on_a_path():
-    from lmpnet.generate import _still_held
+    from lmpnet.generate.steps import _still_held
 
     # held 0 - 1 - 2 - 3 held, and 1 - 4 (a dangling end)
     held = np.array([True, False, False, True, False])

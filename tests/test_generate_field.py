@@ -9,8 +9,8 @@ import shapely
 from scipy.spatial import ConvexHull
 
 import lmpnet
-from lmpnet import generate_field
 from lmpnet.errors import ParameterError
+from lmpnet.generate import field as generate_field
 from lmpnet.generate import generators, triangular_lattice
 from lmpnet.rigidity import rigidity
 

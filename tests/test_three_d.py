@@ -9,7 +9,7 @@ from lmpnet.engines.lammps.datafile import bond_types, read_data, write_data
 from lmpnet.errors import NetworkError, ParameterError
 from lmpnet.failure import load_to_failure
 from lmpnet.generate import make_network, reference_modulus
-from lmpnet.generate3d import SPACING, fcc_lattice
+from lmpnet.generate.space import SPACING, fcc_lattice
 from lmpnet.network import Network
 from lmpnet.scene import load_scene, run_realization
 from lmpnet.shear import lammps_stress, shear_modulus, stress

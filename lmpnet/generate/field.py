@@ -31,13 +31,8 @@ import numpy as np
 import shapely
 from scipy.spatial import Delaunay, Voronoi
 
-from lmpnet.generate import (
-    _lattice_cell,
-    check_parameter,
-    check_seed,
-    hold_at,
-    triangular_lattice,
-)
+from lmpnet.generate.plane import _lattice_cell, triangular_lattice
+from lmpnet.generate.steps import check_parameter, check_seed, hold_at
 from lmpnet.network import Network
 from lmpnet.readers import held_pieces
 

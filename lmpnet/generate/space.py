@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from lmpnet.generate import (
+from lmpnet.generate.steps import (
     after_class_one,
     check_choice,
     check_flag,
