@@ -62,7 +62,7 @@ def table_section(scalars: dict, args) -> list[str]:
         for key, name, decimals, ours in COLUMNS:
             values = scalars[f"{kind} harmonic"][key]
             ok = within(paper[key], values, decimals)
-            closest = "" if ok else _closest(scalars, kind, key, paper[key], ours)
+            closest = "" if ok else _closest(scalars, kind, key, paper[key], ours, decimals)
             lines.append(f"| {LABELS[kind]} | {name} | {paper[key]:.{decimals}f} | "
                          f"{shown(values, ours)} | {mark(ok)} | {closest} |")  # fmt: skip
     lines += ["", "Nonlinear (quartic) springs, which the paper's table does not give:", "",
@@ -76,7 +76,8 @@ def table_section(scalars: dict, args) -> list[str]:
     return lines
 
 
-def _closest(scalars: dict, kind: str, key: str, paper: float, decimals: int) -> str:
+def _closest(scalars: dict, kind: str, key: str, paper: float, decimals: int,
+             precision: int) -> str:
     """The reading of the boundary whose mean is nearest ``paper``, whether it reproduces it,
     and why none does where a reason is known."""
     tried = {name: scalars[f"{kind} harmonic{suffix}"][key] for suffix, name in READINGS.items()
@@ -85,7 +86,7 @@ def _closest(scalars: dict, kind: str, key: str, paper: float, decimals: int) ->
     if len(tried) == 1:  # class IV: no lattice, one reading
         return why
     name = min(tried, key=lambda n: abs(stats(tried[n])[0] - paper))
-    text = f"{name}: {shown(tried[name], decimals)} ({mark(within(paper, tried[name], 4))})"
+    text = f"{name}: {shown(tried[name], decimals)} ({mark(within(paper, tried[name], precision))})"
     return text + (f"; {why}" if why else "")
 
 
@@ -155,6 +156,8 @@ def trend(values, labels) -> str:
     """``"raises"`` / ``"lowers"`` for a monotonic sequence, else where it turns (``labels``
     name the values)."""
     steps = np.sign(np.diff(values))
+    if (steps == 0).any():
+        return "flat in places"
     if (steps > 0).all():
         return "raises"
     if (steps < 0).all():
@@ -233,10 +236,14 @@ def claims_section(scalars: dict, verdict: dict, ranked: dict, args) -> list[str
     readings = modulus_readings(scalars, "IV", "harmonic")
     closest = min(readings, key=lambda name: abs(readings[name][0] - PAPER_MODULUS_IV))
     value, spread = readings[closest]
+    virial, virial_std = readings["mu / mu0 (virial)"]
     claim("class IV mu / mu0 ~ 0.744", f"{PAPER_MODULUS_IV}",
-          f"closest reading: {closest} = {value:.3f} ± {spread:.3f} (virial mu/mu0 = "
-          f"{readings['mu / mu0 (virial)'][0]:.3f})", "every reading (table below)",
-          mark(abs(value - PAPER_MODULUS_IV) <= 2 * spread) + f" under {closest}")
+          f"mu / mu0 = {virial:.3f} ± {virial_std:.3f} (virial, lmpnet's mu0); the closest of "
+          f"the {len(readings)} readings tried: {closest} = {value:.3f} ± {spread:.3f}",
+          "every reading (table below)",
+          mark(abs(virial - PAPER_MODULUS_IV) <= 2 * virial_std) + " as mu / mu0; "
+          + ("matches" if abs(value - PAPER_MODULUS_IV) <= 2 * spread else "does not match")
+          + f" under {closest}, a reading chosen after the fact")  # fmt: skip
     return ["", "## The paper's claims", "",
             "Rankings: the four laws fitted by maximum likelihood and ranked by their "
             "Anderson-Darling excess over the 5 % critical value (`lmpnet.analysis.rank`); where "

@@ -23,9 +23,9 @@ DELETION = (0.05, 0.10, 0.15, 0.20, 0.25)
 
 
 def panel(ax, args, kind, name, fractions, law, rankings: dict) -> None:
-    colours = plt.get_cmap("viridis")([0.0, 0.25, 0.5, 0.72, 0.9])
-    fits, labels = [], []
-    for fraction in fractions:
+    palette = plt.get_cmap("viridis")([0.0, 0.25, 0.5, 0.72, 0.9])
+    fits, labels, colours = [], [], []
+    for fraction, colour in zip(fractions, palette, strict=True):
         runs = _common.ensemble(args, kind, **{name: fraction})
         sample = pooled(bond_lengths, runs)
         ranking = _common.rank_with_collapsed(rankings, f"{kind}, {name} = {fraction:.0%}", sample)
@@ -37,12 +37,13 @@ def panel(ax, args, kind, name, fractions, law, rankings: dict) -> None:
         kept, collapsed = _common.split_collapsed(sample)
         fit = goodness_of_fit(kept, law)
         fits.append(fit)
+        colours.append(colour)
         labels.append(
             f"{fraction:.0%}: r = {fit.qq_correlation:.4f}, A² = {fit.ad_statistic:.3g} "
             f"(5 %: {fit.ad_critical:.2f}); best {ranking.best}"
             + (f"; {collapsed} collapsed left out" if collapsed else "")
         )
-    plot.qq(ax, fits, labels=labels, colors=colours[len(fractions) - len(fits):],
+    plot.qq(ax, fits, labels=labels, colors=colours,
             legend_below=True,
             xlabel=f"{law} quantile / l_tri", ylabel="relaxed bond length / l_tri")  # fmt: skip
 

@@ -155,13 +155,15 @@ def read_index_group(path: str | Path, name: str) -> np.ndarray:
 def _coefficients(path, sections, comments, bond_coeffs, types: np.ndarray, k: float):
     """``(k, rest_length)`` per bond from harmonic coefficients, or ``(k, 0)`` without any."""
     names, values = np.empty(0, dtype=str), np.empty((0, 2))
-    if "Bond Coeffs" in sections and bond_coeffs != "ignore":
-        style = comments.get("Bond Coeffs", "").split()
-        if style[:1] != ["harmonic"]:
+    style = comments.get("Bond Coeffs", "").split()
+    harmonic = style[:1] == ["harmonic"]
+    if "Bond Coeffs" in sections and bond_coeffs != "ignore" and not harmonic:
+        if not isinstance(bond_coeffs, Mapping):  # given: they replace the other style's
             said = f"'Bond Coeffs # {' '.join(style)}'" if style else "'Bond Coeffs' (no style)"
             raise NetworkError(f"{path}: {said}: lmpnet reads bond_style harmonic coefficients "
                                "(K r0) only; pass bond_coeffs={type: (K, r0)}, or "
                                "bond_coeffs='ignore' for k on every bond")  # fmt: skip
+    elif "Bond Coeffs" in sections and bond_coeffs != "ignore":
         rows = sections["Bond Coeffs"]
         names = np.loadtxt(rows, usecols=[0], dtype=str, ndmin=1)
         values = _table(path, "Bond Coeffs", rows, [1, 2], float, ["K", "r0"])

@@ -319,16 +319,18 @@ class Network:
     def held_faces(self) -> tuple[np.ndarray, np.ndarray]:
         """``(N,)`` bool masks of the held nodes on the bottom and on the top side of the cell.
 
-        A held node belongs to the side of the cell it is nearest to (initial positions); one
-        as near to the bottom (top) as to a left or right side counts as bottom (top). For the
-        lattices these are the first and last rows; for class IV the boundary layer's nodes
-        nearer the bottom (top) than any other side.
+        A held node belongs to the side of the cell it is nearest to where it is held
+        (:attr:`start_positions`); one as near to the bottom (top) as to a left or right side
+        counts as bottom (top). For the lattices held at their sites these are exactly the first
+        and last rows; for class IV the boundary layer's nodes nearer the bottom (top) than any
+        other side.
         """
         d = self.dim
+        x = self.start_positions
         lo, hi = np.array(self.cell[:d]), np.array(self.cell[d:])
-        gaps = np.minimum(np.abs(self.positions - lo), np.abs(hi - self.positions))
+        gaps = np.minimum(np.abs(x - lo), np.abs(hi - x))
         side = np.delete(gaps, 1, axis=1).min(axis=1)  # the nearest side that is not y's
-        y = self.positions[:, 1]
+        y = x[:, 1]
         below, above = np.abs(y - lo[1]), np.abs(hi[1] - y)
         bottom = self.boundary & (below <= side) & (below <= above)
         top = self.boundary & (above <= side) & (above < below)
@@ -349,7 +351,9 @@ class Network:
 
         New ``positions`` or ``edges`` without an explicit ``l0`` recompute ``l0`` from the
         (new) positions, and new ``positions`` or ``angles`` without an explicit ``theta0``
-        recompute ``theta0``; ``angles=None`` removes the bending. Use :meth:`keep_edges` to
+        recompute ``theta0``; ``angles=None`` removes the bending; a new ``boundary`` of a
+        network with ``held_positions`` needs new ``held_positions`` too (one row per held
+        node, they cannot be guessed). Use :meth:`keep_edges` to
         drop edges with their per-edge values (and the angles that lose an arm).
         """
         if ("positions" in changes or "edges" in changes) and "l0" not in changes:
@@ -358,6 +362,12 @@ class Network:
             changes["theta0"] = None
         if "angles" in changes and changes["angles"] is None:  # no bending: its arrays go too
             changes.update(bending_k=1.0, theta0=None)
+        if "boundary" in changes and "held_positions" not in changes and (
+            self.held_positions is not None
+        ):
+            raise NetworkError("replace(boundary=...) on a network with held_positions: say "
+                               "where the new held nodes are held (held_positions=..., one row "
+                               "per held node; None: where they are)")  # fmt: skip
         return dataclasses.replace(self, **changes)
 
     def with_bending(

@@ -403,7 +403,8 @@ def read(
             ``positions (N, d)`` and ``edges (E, 2)`` (optional ``k``, ``rest_length``,
             ``boundary``, ``cell``), or an edges CSV (header ``i,j[,k][,rest_length]``; ``i``,
             ``j`` are the nodes CSV's ``id`` column, or its rows from 0 without one).
-        boundary: the :class:`Boundary` rule (default a layer of width 1 at the cell's sides).
+        boundary: the :class:`Boundary` rule (default a layer of width 1 at the cell's sides;
+            an edge list with a ``boundary`` column or array: that column).
         strict: refuse a file with nodes that touch no held node instead of dropping them.
         format: ``"lammps"``, ``"npz"`` or ``"csv"`` (default: from the suffix).
         nodes: the nodes CSV of an edges CSV (header ``[id,]x,y[,z][,boundary]``).
@@ -425,7 +426,8 @@ def read(
     format = format or {".npz": "npz", ".csv": "csv"}.get(path.suffix.lower(), "lammps")
     if format not in FORMATS:
         raise NetworkError(f"format = {format!r}; expected one of {', '.join(FORMATS)}")
-    rule = as_boundary(boundary)
+    # An edge list without a rule is read with its own boundary column where it has one.
+    rule = as_boundary(boundary) if boundary is not None or format == "lammps" else None
     source = {"file": str(path.resolve()), "sha256": sha256(path), "format": format}
     options = {"boundary": rule, "strict": strict, "source": source, "l_tri": l_tri}
     if format == "lammps":

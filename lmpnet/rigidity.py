@@ -9,7 +9,10 @@ Such networks are never floppy: no zero modes, and their shear modulus is always
 
 Floppy modes and the central-force rigidity transition at mean degree ``z = 2d = 4``
 (Maxwell) concern networks whose springs are at rest in the initial state, ``rest_length = l0``
-(``network.replace(rest_length=network.l0)``, the *unstressed* networks). At that state the
+(``network.replace(rest_length=network.l0)``, the *unstressed* networks; a lattice class is at
+rest only where it is held at its initial positions too: build it with
+``boundary_at="perturbed"``, since the default holds its ring at the lattice sites and so
+stresses it). At that state the
 Hessian of either law is
 
 .. math:: H = R^T C R, \qquad C = \mathrm{diag}(c_2)

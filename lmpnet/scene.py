@@ -15,6 +15,7 @@ are derived from it. An example (every key but ``measure.quantities`` has a defa
     name = "quartic"          # harmonic | quartic
     k = 1.0                   # spring constant, > 0
     rest_length = 0.0         # eigen length lt, >= 0, or "l0": every spring at rest initially
+                              # (at rest held where it is: network.boundary_at = "perturbed")
     D = "class"               # class | l0 | 1 (the stiffness switch, see below)
 
     [engine]

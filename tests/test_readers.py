@@ -223,6 +223,14 @@ def test_coefficients_from_the_deck_and_atom_styles(tmp_path):
         ignored = readers.read_network(write(tmp_path, DATA, "b.data"), bond_coeffs="ignore",
                                        boundary=Boundary.types(2))  # fmt: skip
         assert np.all(ignored.k == 1.0)
+        # A section of another style: the deck's harmonic coefficients replace it.
+        fene = write(tmp_path, DATA.replace("Bond Coeffs # harmonic\n\n1 2.0 0.0",
+                                            "Bond Coeffs # fene\n\n1 30.0 1.5 1.0 1.0"), "f.data")
+        replaced = readers.read_network(fene, boundary=Boundary.types(2),
+                                        bond_coeffs={1: (0.25, 0.1)})  # fmt: skip
+        assert np.all(replaced.k == 0.5) and np.all(replaced.rest_length == 0.1)
+        with pytest.raises(NetworkError, match=r"'Bond Coeffs # fene'.*harmonic coefficients"):
+            readers.read_network(fene, boundary=Boundary.types(2))
         # No style comment, and no image flags: MDAnalysis's guess by the column count (full).
         bare = "\n".join(line.rsplit(" ", 3)[0] if line[:1].isdigit() and line.count(" ") == 9
                          else line for line in text.replace("Atoms # full", "Atoms").split("\n"))
@@ -253,6 +261,35 @@ def test_edge_list_round_trip(tmp_path, networks, suffix):
     for name in ("positions", "edges", "boundary", "k", "rest_length", "l0"):
         assert np.array_equal(getattr(back, name), getattr(net, name)), name
     assert back.cell == net.cell and back.params["format"] == suffix[1:]
+
+
+@pytest.mark.parametrize("suffix", [".npz", ".csv"])
+@pytest.mark.parametrize("kind", ["I", "II"])
+def test_an_edge_list_keeps_where_the_boundary_is_held_and_the_stiffness_switch(
+    tmp_path, kind, suffix
+):
+    """Class I held at its lattice sites relaxes to the lattice and class II's springs are
+    k / l0: both must survive the file (read with its own boundary column, the default), or
+    the read network relaxes to another state."""
+    net = lmpnet.make_network(kind, seed=2, nx=10, ny=12)
+    path = edge_list.write_edge_list(net, tmp_path / f"net{suffix}")
+    back = lmpnet.read_network(path, nodes=tmp_path / "net_nodes.csv" if suffix == ".csv"
+                               else None, cell=net.cell)  # fmt: skip
+    for name in ("positions", "boundary", "held_positions", "stiffness_disorder", "l0", "k"):
+        assert np.array_equal(getattr(back, name), getattr(net, name)), name
+    ours = lmpnet.relax(net, "quartic", "reference")
+    theirs = lmpnet.relax(back, "quartic", "reference")
+    np.testing.assert_array_equal(theirs.positions, ours.positions)
+
+
+def test_csv_errors_count_lines_as_an_editor_does(tmp_path):
+    nodes = write(tmp_path, "# nodes\nid,x,y\n\n10,0,0\n11,1,0\n12,0,1\n", "nodes.csv")
+    edges = write(tmp_path, "# edges\ni,j,k\n10,11,1\n\n11,12,abc\n", "edges.csv")
+    with pytest.raises(NetworkError, match=r"edges.csv, line 5, field k: 'abc' is not a number"):
+        readers.read(edges, nodes=nodes)
+    edges.write_text("i,j\n# a comment\n10,11\n11,13\n")
+    with pytest.raises(NetworkError, match=r"edges.csv, line 4: edge \[11, 13\] names a node"):
+        readers.read(edges, nodes=nodes)
 
 
 def test_edge_list_csv_errors(tmp_path):

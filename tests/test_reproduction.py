@@ -183,3 +183,16 @@ def test_the_report_prints_the_numbers_of_its_record(report, monkeypatch):
     for kind in ("I", "II", "III"):
         assert text.shown(scalars[f"{kind} harmonic perturbed"]["ratio"], 4) in markdown
     assert text.shown(scalars["III harmonic protected"]["ratio"], 4) in markdown
+    # The sections made of the recorded numbers alone, rendered again: whole, in the report.
+    for lines in (text.table_section(scalars, None), text.modulus_section(scalars)):
+        assert "\n".join(lines) in markdown
+
+
+def test_the_held_faces_of_a_lattice_are_its_first_and_last_rows():
+    """Classified where the nodes are held (the lattice sites), not where they were perturbed:
+    corner node 0 belongs to the bottom row in every seed."""
+    for seed in range(10):
+        net = lmpnet.make_network("III", seed=seed, nx=12, ny=14)
+        bottom, top = net.held_faces()
+        rows = np.arange(net.n_nodes) // 12
+        assert np.array_equal(bottom, rows == 0) and np.array_equal(top, rows == 13), seed

@@ -13,6 +13,7 @@ from conftest import CLASSES, LAWS
 
 import lmpnet
 from lmpnet.shear import lammps_stress, shear, shear_modulus, stress, stress_strain
+from lmpnet.springs import Springs
 
 ROUNDOFF = 1e-12
 
@@ -266,3 +267,50 @@ def test_a_shear_starts_from_the_affine_image_of_the_whole_state():
     for gamma in (0.05, -0.5):
         sheared = shear(relaxed, gamma, ftol=1e-10, maxiter=1, recover=False)
         assert sheared.converged and sheared.iterations <= 1
+
+
+# -- the readings of the modulus (affine, tension alone, the other average) ---------------------
+
+
+def _virial_xy(network, law, x):
+    """sigma_xy = (1/A) sum_b t_b r_x r_y / l_b, written out (not lmpnet.shear.stress)."""
+    springs = Springs.of(network, law)
+    r = network.bond_vectors(x)
+    l = np.linalg.norm(r, axis=1)
+    return float(np.sum(springs.bond_tension(l) * r[:, 0] * r[:, 1] / l) / network.area)
+
+
+@pytest.mark.parametrize("law", ["harmonic", "quartic"])
+@pytest.mark.parametrize("rest", [0.0, 0.3])
+def test_affine_modulus_is_the_derivative_of_the_affinely_sheared_stress(law, rest):
+    """Every node moved by x += h y and nothing relaxed: the central difference of sigma_xy
+    (truncation O(h^2) ~ 1e-10 relative at h = 1e-5) is affine_modulus."""
+    from lmpnet.shear import affine_modulus
+
+    net = lmpnet.make_network("III", seed=2, nx=10, ny=12).replace(rest_length=rest)
+    h, x = 1e-5, net.positions
+    plus, minus = x.copy(), x.copy()
+    plus[:, 0] += h * x[:, 1]
+    minus[:, 0] -= h * x[:, 1]
+    fd = (_virial_xy(net, law, plus) - _virial_xy(net, law, minus)) / (2 * h)
+    assert affine_modulus(net, law) == pytest.approx(fd, rel=1e-7)
+
+
+@pytest.mark.parametrize(
+    ("law", "total", "tension"), [("harmonic", 4.0, 1.0), ("quartic", 10.0, 4.0)]
+)
+def test_the_regular_lattice_splits_into_tension_and_prestress(law, total, tension):
+    """A periodic regular lattice of zero-rest-length springs (every l = 1, per node 3 springs
+    over sqrt(3)/2 of area): mu = (1/A) sum [t/l r_y^2 + (e'' - t/l) (r_x r_y / l)^2], the
+    tension part (1/A) sum e'' (r_x r_y / l)^2, both in mu0 = sqrt(3) k / 4 units: harmonic
+    (t/l = e'' = k) 4 and 1, quartic (t/l = 2k, e'' = 4k) 10 and 4. The central difference
+    errs by O(gamma^2) = 1e-6."""
+    from lmpnet.shear import tension_modulus
+
+    net = lmpnet.make_network("I", seed=0, nx=8, ny=8, dl=0.0, periodic=True)
+    m = shear_modulus(net, law, "reference", rigidity=False)
+    assert m.ratio == pytest.approx(total, rel=1e-5)
+    assert tension_modulus(m) / m.mu0 == pytest.approx(tension, rel=1e-5)
+    assert m.difference("virial") == m.mu
+    lengths = m.relaxed.bond_lengths.sum()
+    assert m.difference("length_weighted") == pytest.approx(m.mu * net.area / lengths, rel=1e-5)

@@ -140,6 +140,8 @@ def spread_problem(sample, name: str = "sample") -> str | None:
     """Why the finite 1D ``sample`` is constant (to :data:`CONSTANT_RTOL`), or None if it has a
     spread a law can be fitted to."""
     x = np.asarray(sample, dtype=float)
+    if x.size == 0:
+        return f"{name} is empty: no law can be fitted to it"
     spread, scale = float(np.ptp(x)), float(np.abs(x).max())
     if spread > CONSTANT_RTOL * scale:
         return None

@@ -27,11 +27,15 @@ measured on MDAnalysis 2.11:
   :func:`lmpnet.engines.lammps.output.read_atoms` (exact); another 2D dump is refused with
   a message saying to add ``z`` to its columns.
 
-What a data file cannot tell: the spring law and its constants. The returned network has
-``k = 1``, ``D = l0`` and ``l0`` from the data file's positions; measures of geometry
-(:func:`~lmpnet.analysis.measures.bond_lengths`, :func:`~lmpnet.analysis.measures.stretches`,
+What a data file cannot tell: the spring law and its constants, and the initial lengths. The
+returned network has ``k = 1``, ``D = l0`` and ``l0`` from the data file's positions; measures
+of geometry (:func:`~lmpnet.analysis.measures.bond_lengths`,
 :func:`~lmpnet.analysis.measures.pore_areas`, :func:`~lmpnet.analysis.measures.degrees`) need
-nothing more. Its ``cell`` is the bounding box of the data file's positions.
+nothing more. Stretches ``l1 / l0`` do: lmpnet's ``network.data`` holds the start of the
+relaxation (the held nodes at their held positions, the lattice sites of classes I-III), so its
+lengths are not the initial network's ``l0`` at the held ring; pass them
+(``stretches(network.replace(l0=initial.l0), x)``). Its ``cell`` is the bounding box of the data
+file's positions.
 """
 
 from __future__ import annotations

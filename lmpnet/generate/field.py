@@ -22,7 +22,8 @@ cell's sides; what touches no held node is removed (:func:`lmpnet.readers.held_p
 - ``"voronoi"`` (:func:`voronoi`): the Voronoi diagram (scipy) of ``n_cells`` uniform points in a
   square, cut at its sides (the points mirrored across each side close every cell on the
   wall); the nodes are the Voronoi vertices, degree 3 inside, and the points where cell walls
-  meet the square's sides, held: a foam-like network (``V - E + n_cells = 1``, Euler).
+  meet the square's sides, held: a foam-like network (``V - E + n_cells = 1``, Euler, with ``V``
+  the interior vertices and ``E`` the walls).
 """
 
 from __future__ import annotations
