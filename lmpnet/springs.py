@@ -280,7 +280,13 @@ class Springs:
             return float("inf")
         if block.shape[0] < 3:
             return float(np.linalg.eigvalsh(block.toarray()).min())
-        return float(eigsh(block, k=1, sigma=0.0, which="LM", return_eigenvectors=False)[0])
+        # ARPACK starts from a random vector of its own unless given one, and its answer moves
+        # by a few ULPs with it: a fixed positive start (never orthogonal to the smallest
+        # eigenvector of this M-matrix block, which is non-negative) gives the same bits always.
+        v0 = np.random.default_rng(0).uniform(1.0, 2.0, block.shape[0])
+        return float(
+            eigsh(block, k=1, sigma=0.0, which="LM", v0=v0, return_eigenvectors=False)[0]
+        )
 
     # -- LAMMPS conventions: converted here and nowhere else ---------------------------------
 

@@ -255,3 +255,14 @@ def test_bad_law_raises(law):
         Springs.of(triangle(False, 0.0), law)
     with pytest.raises(ParameterError, match="harmonic"):  # the message lists the allowed laws
         check_law(law)
+
+
+def test_convexity_is_the_same_bits_every_call():
+    # ARPACK's own random start moved the modulus (and so every error_bound) by a few ULPs
+    # from call to call; the seeded start gives one value (issue 16).
+    net = lmpnet.make_network("III", seed=0, nx=30, ny=30)
+    springs = Springs.of(net, "harmonic")
+    values = {springs.convexity(net.interior).hex() for _ in range(6)}
+    assert len(values) == 1
+    dense = np.linalg.eigvalsh(springs.laplacian()[net.interior][:, net.interior].toarray())
+    assert float.fromhex(values.pop()) == pytest.approx(dense.min(), rel=1e-12)
