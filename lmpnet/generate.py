@@ -44,8 +44,10 @@ __all__ = [
     "CHOICES",
     "CLASSES",
     "LATTICE_MODULUS",
+    "MAX_DL",
     "after_class_one",
     "check_choice",
+    "check_dl",
     "check_flag",
     "check_parameter",
     "check_seed",
@@ -70,6 +72,25 @@ LATTICE_MODULUS = {2: np.sqrt(3.0) / 4.0, 3: 1.0 / np.sqrt(2.0)}
 """Shear modulus ``mu0 / k`` of the regular lattice (triangular in 2D, fcc in 3D, unit spacing)
 of springs stress-free at their initial length: ``(1/V) sum_b k n_x^2 r_y^2`` per node, 3/8 over
 ``sqrt(3)/2`` (2D) and 1/2 over ``1/sqrt(2)`` (3D, cube axes along x, y, z)."""
+
+
+MAX_DL = 0.5
+"""The largest node perturbation ``dl`` of the lattice classes (2D and 3D), in ``l_tri``: half
+the spacing. Interior nodes lie at least ``sqrt(3)/2`` (2D; ``1/sqrt(2)`` in 3D) from the cell's
+sides, so with ``dl <= 0.5`` every interior node stays inside the cell whose area the stress
+divides by; the paper's sweeps go up to 0.5 (figure 6)."""
+
+
+def check_dl(dl):
+    """``dl`` if it is a number in ``[0, MAX_DL]``, else a ParameterError that says why."""
+    check_parameter("dl", dl, lo=0.0)
+    if dl > MAX_DL:
+        raise ParameterError(
+            f"dl = {dl!r}; expected <= {MAX_DL} (half the lattice spacing l_tri: a node moved "
+            "further can leave the cell, and the stress, over the cell's area, means nothing; "
+            "the paper's sweeps go up to 0.5)"
+        )
+    return dl
 
 
 BOUNDARY_AT = ("lattice", "perturbed")
@@ -203,7 +224,7 @@ def length_disorder(
     the perturbation put it (``"perturbed"``); see the module docstring.
     """
     seed = check_seed(seed)
-    check_parameter("dl", dl, lo=0.0)
+    check_dl(dl)
     check_choice("boundary_at", boundary_at)
     params = {"nx": nx, "ny": ny, "dl": float(dl), "boundary_at": boundary_at}
     if check_flag("periodic", periodic):

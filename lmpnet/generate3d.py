@@ -30,6 +30,7 @@ import numpy as np
 from lmpnet.generate import (
     after_class_one,
     check_choice,
+    check_dl,
     check_flag,
     check_parameter,
     check_seed,
@@ -97,7 +98,7 @@ def length_disorder(
     """Class I in 3D: the fcc lattice with every node moved uniformly in ``[-dl, dl]^3``; the
     faces held at their lattice sites (``boundary_at = "lattice"``) or perturbed."""
     seed = check_seed(seed)
-    check_parameter("dl", dl, lo=0.0)
+    check_dl(dl)
     check_choice("boundary_at", boundary_at)
     positions, edges, held = fcc_lattice(nx, ny, nz)
     sites = hold_at(positions, held, boundary_at)

@@ -382,3 +382,19 @@ def test_missing_seed():
 def test_out_of_range_parameters(kind, params, message):
     with pytest.raises(ParameterError, match=re.escape(message)):
         make_network(kind, seed=1, **params)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("kind", ["I", "II", "III"])
+def test_dl_is_bounded_by_half_the_spacing(kind, dim):
+    # dl = 10 was accepted: nodes far outside the cell make the stress (over its area)
+    # meaningless. The bound is half the spacing; the paper's sweeps reach it (fig 6).
+    size = {"nx": 6, "ny": 6} | ({"nz": 6} if dim == 3 else {})
+    with pytest.raises(ParameterError, match=r"dl = 10; expected <= 0.5 \(half the lattice"):
+        make_network(kind, seed=0, dim=dim, dl=10, **size)
+    with pytest.raises(ParameterError, match="dl = 0.5000001"):
+        make_network(kind, seed=0, dim=dim, dl=0.5000001, **size)
+    net = make_network(kind, seed=0, dim=dim, dl=0.5, **size)
+    inside = net.positions[net.interior]
+    lo, hi = np.array(net.cell[:dim]), np.array(net.cell[dim:])
+    assert np.all((inside > lo) & (inside < hi))  # the bound's reason, checked
