@@ -79,10 +79,15 @@ def _scenes(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from lmpnet.errors import ParameterError
     from lmpnet.run import run_scene
 
     scene = _scene(args.scene)
-    out = args.out or f"{scene.name or 'scene'}.h5"
+    name = f"{scene.name or 'scene'}.h5"
+    out = args.out or name
+    if Path(out).is_dir():
+        raise ParameterError(f"--out {out!r} is a directory; expected the store's run file, "
+                             f"e.g. {str(Path(out) / name)!r}")  # fmt: skip
     report = run_scene(scene, out, processes=args.processes, scheduler=args.scheduler,
                        progress=not args.no_progress, resume=not args.no_resume)  # fmt: skip
     print(report.text())

@@ -289,14 +289,21 @@ def relax(
         ConvergenceError: not converged (``strict``), or an engine returned non-finite values.
         LammpsError: LAMMPS stopped with an error (its message and the kept log's path).
     """
+    if not isinstance(network, Network):
+        raise ParameterError(
+            f"network = {network!r}: expected a lmpnet.Network (e.g. lmpnet.make_network('I', "
+            f"seed=0)), not a {type(network).__name__}"
+        )
     check_law(law)
-    if engine not in ENGINES:
+    if not isinstance(engine, str) or engine not in ENGINES:
         raise ParameterError(f"engine = {engine!r}; expected one of {', '.join(ENGINES)}")
-    if not (np.isfinite(ftol) and ftol > 0):
-        raise ParameterError(f"ftol = {ftol!r}; expected a finite tolerance > 0")
-    if not np.isfinite(gamma):
-        raise ParameterError(f"gamma = {gamma!r}; expected a finite strain")
-    if start not in STARTS:
+    if not (_is_real(ftol) and np.isfinite(ftol) and ftol > 0):
+        raise ParameterError(f"ftol = {ftol!r}; expected a finite tolerance > 0 (a number)")
+    if not (_is_real(gamma) and np.isfinite(gamma)):
+        raise ParameterError(f"gamma = {gamma!r}; expected a finite strain (a number)")
+    if not isinstance(strict, (bool, np.bool_)):
+        raise ParameterError(f"strict = {strict!r}; expected True or False")
+    if not isinstance(start, str) or start not in STARTS:
         raise ParameterError(f"start = {start!r}; expected one of {', '.join(STARTS)}")
     x0 = network.start_positions if positions is None else network.check_positions(positions)
     x0 = sheared_positions(network, x0, gamma) if gamma else np.array(x0)
@@ -372,6 +379,13 @@ def relax(
             raise ConvergenceError(message, result)
         warnings.warn(message, RuntimeWarning, stacklevel=2)
     return result
+
+
+def _is_real(value) -> bool:
+    """A real number, not a bool nor a string (``"1e-10"`` reached numpy as a TypeError)."""
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(
+        value, (bool, np.bool_)
+    )
 
 
 def _check_start(springs: Springs, network: Network, start: np.ndarray) -> None:

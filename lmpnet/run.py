@@ -182,6 +182,8 @@ class RunReport:
         summary: :func:`summarize`'s result over every realization in the store, or None (no
             realization succeeded, or the summary failed: ``summary_error``).
         summary_error: why the ensemble stages failed, else None.
+        repaired: the store's unreadable files this run moved aside (:meth:`Store.repair`),
+            one line each: the file, why, where it went; their realizations were recomputed.
     """
 
     path: Path
@@ -195,6 +197,7 @@ class RunReport:
     runner: str
     summary: Mapping[str, Any] | None = field(default=None, repr=False)
     summary_error: str | None = None
+    repaired: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         for name in ("failed", "timings", "stage_timings"):
@@ -217,6 +220,9 @@ class RunReport:
             f"skipped   {len(self.skipped)} (already in the store)",
             f"failed    {len(self.failed)}",
         ]
+        if self.repaired:
+            lines.append(f"repaired  {len(self.repaired)} unreadable file(s) moved aside:")
+            lines += [f"  {note}" for note in self.repaired]
         lines += [f"  {key}: {message.splitlines()[0]}" for key, message in self.failed.items()]
         if self.timings:
             seconds = np.array(list(self.timings.values()))
@@ -474,9 +480,15 @@ def run_scene(
         )
     t0 = time.perf_counter()
     processes = _check_processes(processes)
+    if Path(store_path).is_dir():
+        raise ParameterError(
+            f"store_path = {str(store_path)!r} is a directory; expected the store's run file, "
+            f"e.g. {str(Path(store_path) / ((scene.name or 'scene') + '.h5'))!r}"
+        )
     plan_ = plan(scene)
     text = scene.source or scene.to_toml()
     store = Store.create(store_path, text, _provenance(scene, plan_), exist_ok=True)
+    store.repair()  # an unreadable part is moved aside, and computed again below
     keys = {seed: realization_key(seed) for seed in scene.seeds}
     done = store.done() if resume else set()
     skipped = tuple(keys[s] for s in scene.seeds if keys[s] in done)
@@ -542,6 +554,7 @@ def run_scene(
         runner=_runner(scheduler, processes),
         summary=summary,
         summary_error=summary_error,
+        repaired=tuple(store.repaired),
     )
 
 

@@ -108,6 +108,7 @@ import contextlib
 import fcntl
 import functools
 import json
+import logging
 import os
 import platform
 import re
@@ -146,6 +147,13 @@ _JSON = "json_attributes"
 # The attributes the store sets on a realization's group; a run's own attributes may not use them.
 _WRITER = ("key", "status", "written_at", "written_by", "lmpnet_version", "lammps_version")
 _INFO = (*_WRITER, "error", "error_type", "traceback")
+_ASIDE = "corrupt"  # where Store.repair moves the files it cannot read: run.h5.d/corrupt/
+# What h5py raises on a file that is not (or no longer) HDF5: truncated, zero-length, random.
+_UNREADABLE = (OSError, KeyError, RuntimeError, ValueError)
+
+_AGAIN = "its realization is read from the run file if it holds it, else computed again"
+
+logger = logging.getLogger(__name__)
 
 
 # -- provenance ------------------------------------------------------------------------------
@@ -370,6 +378,53 @@ def _write_meta(file: h5py.File, scene_text: str, provenance: Mapping[str, Any])
     _write_tree(file.create_group("provenance"), {}, provenance)
 
 
+def _reason(error: BaseException) -> str:
+    text = str(error).strip() or type(error).__name__
+    return text.splitlines()[0][:300]
+
+
+def _problem(file: Path, group: str | None) -> str | None:
+    """Why ``file`` cannot serve the store (it does not open, or lacks ``group``), or None."""
+    try:
+        with h5py.File(file, "r") as f:
+            if group is not None and f.get(group) is None:
+                held = sorted(k for g in _GROUPS.values() if g in f for k in f[g])
+                return f"does not hold {group!r}" + (f" (it holds {held[:3]})" if held else "")
+            if group is None and f.attrs.get("format") != FORMAT:
+                return f"not an lmpnet store (no format = {FORMAT!r})"
+    except FileNotFoundError:
+        return None  # moved or replaced meanwhile: nothing to repair
+    except _UNREADABLE as error:
+        return f"unreadable ({_reason(error)})"
+    return None
+
+
+def _set_aside_unreadable_meta(path: Path, parts: Path) -> list[str]:
+    """Before :meth:`Store.create` opens a store: move an unreadable ``meta.h5`` (and run file)
+    into ``corrupt/``, so that the store is made again from the scene text (the parts kept)."""
+    notes = []
+    meta = parts / "meta.h5"
+    for file, then in ((meta, "made again from the scene text or the run file"),
+                       (path, "rebuilt from the parts")):  # fmt: skip
+        if not file.exists() or file.is_dir():
+            continue
+        problem = _problem(file, "scene")
+        if problem is None:
+            continue
+        if file == path and not parts.is_dir():
+            continue  # no parts to rebuild it from: Store(path) names it and stops
+        aside = parts / _ASIDE
+        aside.mkdir(parents=True, exist_ok=True)
+        stamp = datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%SZ")
+        target = aside / f"{file.name}~{stamp}~{secrets.token_hex(3)}"
+        with contextlib.suppress(FileNotFoundError):
+            os.replace(file, target)
+            note = f"{file}: {problem}; moved aside to {target} ({then})"
+            logger.warning("store repair: %s", note)
+            notes.append(note)
+    return notes
+
+
 # -- the store --------------------------------------------------------------------------------
 
 
@@ -403,11 +458,36 @@ class Store:
                 f"no store at {self.path}: neither {self._meta_file} nor {self.path} exists "
                 "(make one with Store.create)"
             )
-        with h5py.File(self._meta_source(), "r") as f:
-            if f.attrs.get("format") != FORMAT:
-                raise ValueError(f"{f.filename} is not an lmpnet store (no format = {FORMAT!r})")
-            self._scene_text = f["scene"].asstr()[()]
-            self._provenance = MappingProxyType(_read_tree(f["provenance"])[1])
+        self.repaired: list[str] = []
+        """What :meth:`repair` (and :meth:`create`) moved aside, one line each."""
+        problems = []
+        for source in (self._meta_file, self.path):
+            if not source.exists():
+                continue
+            if source.is_dir():
+                raise ValueError(
+                    f"{source} is a directory: a store is a file (e.g. {source / 'run.h5'})"
+                )
+            try:
+                with h5py.File(source, "r") as f:
+                    if f.attrs.get("format") != FORMAT:
+                        raise ValueError(
+                            f"{f.filename} is not an lmpnet store (no format = {FORMAT!r})"
+                        )
+                    self._scene_text = f["scene"].asstr()[()]
+                    self._provenance = MappingProxyType(_read_tree(f["provenance"])[1])
+                break
+            except ValueError as error:
+                if "not an lmpnet store" in str(error):
+                    raise
+                problems.append(f"{source}: {_reason(error)}")
+            except _UNREADABLE as error:
+                problems.append(f"{source}: {_reason(error)}")
+        else:
+            raise OSError(
+                f"the store at {self.path} cannot be read: {'; '.join(problems)} (nothing to "
+                "rebuild its scene from; Store.create with the scene text rebuilds it)"
+            )
 
     @classmethod
     def create(
@@ -434,8 +514,13 @@ class Store:
         if not isinstance(scene_text, str) or "\x00" in scene_text:
             raise ValueError("scene_text: expected the scene file's text (a str without NUL)")
         path = Path(path)
+        if path.is_dir():
+            raise ValueError(
+                f"{path} is a directory: the store's run file is a file (e.g. {path / 'run.h5'})"
+            )
         parts = Path(f"{path}.d")
         meta = parts / "meta.h5"
+        moved = _set_aside_unreadable_meta(path, parts)
         if not (meta.exists() or path.exists()):
             (parts / "tmp").mkdir(parents=True, exist_ok=True)
             tmp = parts / "tmp" / f"meta~{os.getpid()}~{_host()}~{secrets.token_hex(4)}.tmp"
@@ -445,7 +530,9 @@ class Store:
                 _fsync(tmp)
                 os.link(tmp, meta)  # fails if another process created the store meanwhile
                 _fsync(parts)
-                return cls(path)
+                store = cls(path)
+                store.repaired += moved
+                return store
             except FileExistsError:
                 pass
             finally:
@@ -453,6 +540,7 @@ class Store:
         if not exist_ok:
             raise FileExistsError(f"a store exists at {path} (pass exist_ok=True to resume it)")
         store = cls(path)
+        store.repaired += moved
         if store.scene_text != scene_text:
             raise ValueError(
                 f"the store at {path} holds another scene; resuming would mix runs "
@@ -487,7 +575,7 @@ class Store:
         """``{key: (status, file)}``; later sources override earlier ones (see the docstring)."""
         consolidated: dict[str, list[str]] = {"ok": [], "failed": []}
         if self.path.exists():
-            with h5py.File(self.path, "r") as f:
+            with self._open(self.path) as f:
                 for status, group in _GROUPS.items():
                     consolidated[status] = list(f.get(group, ()))
         index = {}
@@ -523,12 +611,24 @@ class Store:
         n_ok = sum(status == "ok" for status, _ in index.values())
         return f"Store({str(self.path)!r}, {n_ok} realizations, {len(index) - n_ok} failures)"
 
+    def _open(self, file: Path) -> h5py.File:
+        """``file`` open for reading; an unreadable one is an OSError naming it and the cure."""
+        try:
+            return h5py.File(file, "r")
+        except FileNotFoundError:
+            raise
+        except _UNREADABLE as error:
+            raise OSError(
+                f"{file} cannot be read ({_reason(error)}): Store.repair() (run by `lmpnet run` "
+                "and Store.consolidate) moves it aside, and the run recomputes or rebuilds it"
+            ) from error
+
     def _locate(self, key: str) -> tuple[str, Path] | None:
         """``(status, file)`` of ``key``, in the order of :meth:`_index`, or None."""
         with contextlib.ExitStack() as stack:
             consolidated = None
             if self.path.exists():
-                consolidated = stack.enter_context(h5py.File(self.path, "r"))
+                consolidated = stack.enter_context(self._open(self.path))
             for status in ("ok", "failed"):
                 part = self.parts / status / f"{key}.h5"
                 if part.exists():
@@ -550,8 +650,12 @@ class Store:
                 raise KeyError(f"{key!r} is not in the store at {self.path}")
             status, file = entry
             try:
-                with h5py.File(file, "r") as f:
-                    arrays, attrs = _read_tree(f[f"{_GROUPS[status]}/{key}"])
+                with self._open(file) as f:
+                    group = f.get(f"{_GROUPS[status]}/{key}")
+                    if group is None:
+                        raise OSError(f"{file} does not hold {key!r} (Store.repair() moves it "
+                                      "aside)")  # fmt: skip
+                    arrays, attrs = _read_tree(group)
             except FileNotFoundError:
                 continue
             info = {name: attrs.pop(name) for name in _INFO if name in attrs}
@@ -691,13 +795,76 @@ class Store:
             if fields[2] == host and not _alive(int(fields[1])):
                 file.unlink(missing_ok=True)
 
+    def repair(self) -> list[str]:
+        """Move every file of the store that cannot be read aside, so that it blocks nothing.
+
+        A part (``ok/<key>.h5``, ``failed/<key>.h5``) that does not open (truncated,
+        zero-length, not HDF5) or does not hold its own key (a part copied over another) is
+        moved to ``run.h5.d/corrupt/``: its realization is then missing, and the next run
+        computes it again. An unreadable ``summary.h5`` is moved aside (a run writes it again)
+        and so is an unreadable run file when the parts are there (:meth:`consolidate`
+        rebuilds it from them). A good file is never moved, and nothing is deleted.
+
+        Returns:
+            One line per file moved: the file, why, and where it went (also in
+            :attr:`repaired`, and logged as a warning on the ``lmpnet.store`` logger).
+        """
+        notes: list[str] = []
+        if not self.parts.is_dir():
+            return notes
+        with _locked(self.parts / ".lock"):
+            meta = _problem(self._meta_file, "scene") if self._meta_file.exists() else None
+            if meta:  # this store was opened from the run file, which holds the scene too
+                notes += self._set_aside(self._meta_file, meta, "the run file holds the scene")
+            elif self.path.exists() and self._meta_file.exists():
+                problem = _problem(self.path, None)
+                if problem:
+                    notes += self._set_aside(self.path, problem, "rebuilt from the parts")
+            if self._summary_file.exists():
+                problem = _problem(self._summary_file, "summary")
+                if problem:
+                    notes += self._set_aside(self._summary_file, problem, "written again")
+            for status, group in _GROUPS.items():
+                folder = self.parts / status
+                if not folder.is_dir():
+                    continue
+                for entry in sorted(os.scandir(folder), key=lambda e: e.name):
+                    key, suffix = os.path.splitext(entry.name)
+                    if suffix != ".h5" or not _KEY.fullmatch(key):
+                        continue
+                    problem = _problem(Path(entry.path), f"{group}/{key}")
+                    if problem:
+                        notes += self._set_aside(Path(entry.path), problem, _AGAIN)
+        return notes
+
+    def _set_aside(self, file: Path, why: str, then: str) -> list[str]:
+        """Move ``file`` into ``corrupt/`` (unless another process replaced it meanwhile)."""
+        aside = self.parts / _ASIDE
+        aside.mkdir(parents=True, exist_ok=True)
+        prefix = f"{file.parent.name}-" if file.parent.name in _GROUPS else ""
+        stamp = datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%SZ")
+        target = aside / f"{prefix}{file.name}~{stamp}~{secrets.token_hex(3)}"
+        try:
+            os.replace(file, target)
+        except FileNotFoundError:  # another process moved or replaced it first
+            return []
+        _fsync(aside)
+        _fsync(file.parent)
+        note = f"{file}: {why}; moved aside to {target} ({then})"
+        logger.warning("store repair: %s", note)
+        self.repaired.append(note)
+        return [note]
+
     def consolidate(self) -> Path:
         """(Re)build the run file from the parts (and the previous run file), atomically.
+
+        Unreadable files are moved aside first (:meth:`repair`).
 
         Returns:
             The run file's path.
         """
         self.parts.mkdir(parents=True, exist_ok=True)
+        self.repair()
         with _locked(self.parts / ".lock"), contextlib.ExitStack() as stack:
             self._sweep()
             index = self._index()
@@ -721,11 +888,17 @@ class Store:
                     for key, (status, file) in sorted(index.items()):
                         try:
                             src = source(file)
+                            src.copy(src[f"{_GROUPS[status]}/{key}"], groups[status], name=key)
                         except FileNotFoundError:
                             if status == "failed":  # replaced by a success since the listing
                                 continue
                             raise
-                        src.copy(src[f"{_GROUPS[status]}/{key}"], groups[status], name=key)
+                        except _UNREADABLE as error:  # opened, but broken inside
+                            if file == self.path:
+                                raise
+                            self._set_aside(file, f"unreadable ({_reason(error)})", _AGAIN)
+                            if key in groups[status]:
+                                del groups[status][key]
                     _set_attrs(
                         out,
                         {

@@ -71,6 +71,26 @@ def test_bad_arguments_are_named(net):
         lmpnet.relax(net, positions=net.positions[:-1])
 
 
+@pytest.mark.parametrize(
+    ("args", "kwargs", "message"),
+    [
+        (("str",), {}, r"network = 'str': expected a lmpnet.Network"),
+        ((None,), {}, r"network = None: expected a lmpnet.Network .* not a NoneType"),
+        ((), {"ftol": "1e-10"}, r"ftol = '1e-10'; expected a finite tolerance > 0"),
+        ((), {"ftol": True}, r"ftol = True; expected a finite tolerance"),
+        ((), {"gamma": "0.1"}, r"gamma = '0.1'; expected a finite strain"),
+        ((), {"strict": "no"}, r"strict = 'no'; expected True or False"),
+        ((), {"strict": 0}, r"strict = 0; expected True or False"),
+        ((), {"engine": ["lammps"]}, r"engine = \['lammps'\]; expected one of"),
+    ],
+)
+def test_wrong_types_are_named_errors(net, args, kwargs, message):
+    # Were a numpy TypeError (ftol = "1e-10"), an AttributeError (relax("str")), or taken as
+    # true (strict = "no") before issue 16.
+    with pytest.raises(lmpnet.ParameterError, match=message):
+        lmpnet.relax(*(args or (net,)), **kwargs)
+
+
 def test_result_is_read_only_and_pickles(net):
     result = lmpnet.relax(net, "quartic")
     with pytest.raises(ValueError, match="read-only"):
