@@ -392,7 +392,7 @@ def test_dl_is_bounded_by_half_the_spacing(kind, dim):
     size = {"nx": 6, "ny": 6} | ({"nz": 6} if dim == 3 else {})
     with pytest.raises(ParameterError, match=r"dl = 10; expected <= 0.5 \(half the lattice"):
         make_network(kind, seed=0, dim=dim, dl=10, **size)
-    with pytest.raises(ParameterError, match="dl = 0.5000001"):
+    with pytest.raises(ParameterError, match=r"dl = 0\.5000001"):
         make_network(kind, seed=0, dim=dim, dl=0.5000001, **size)
     net = make_network(kind, seed=0, dim=dim, dl=0.5, **size)
     inside = net.positions[net.interior]

@@ -153,5 +153,5 @@ def test_the_cli_names_the_file_and_succeeds(intact, broken_copy, tmp_path):
 def test_a_store_that_cannot_be_rebuilt_is_named(tmp_path):
     path = tmp_path / "alone.h5"
     path.write_bytes(b"\x89HDF\r\n\x1a\n" + os.urandom(100))  # no parts folder to rebuild from
-    with pytest.raises(OSError, match="alone.h5"):
+    with pytest.raises(OSError, match=r"alone\.h5"):
         Store(path)
