@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import shlex
 import sys
 import textwrap
 from pathlib import Path
@@ -120,11 +121,12 @@ def _deck(args: argparse.Namespace) -> int:
             mpiexec = " ".join(mpiexec_command(2))
         except Exception:  # pragma: no cover - a broken installation: print the plain names
             lmp, mpiexec = "lmp", "mpiexec -n 2"
-        folder = written[0]
+        folder = shlex.quote(str(written[0]))  # a folder with spaces is one word
+        deck = shlex.quote(str(written[0] / "relax.lmp"))
         print(f"run one in its folder (writes relax.atoms, relax.bonds, log.lammps):\n"
               f"    cd {folder} && lmp -in relax.lmp\n"
               f"    cd {folder} && mpiexec -n 2 lmp -in relax.lmp\n"
-              f"or from anywhere: lmp -var dir {folder} -in {folder}/relax.lmp\n"
+              f"or from anywhere: lmp -var dir {folder} -in {deck}\n"
               f"(this installation's lmp: {lmp}; mpiexec: {mpiexec})\n"
               "read it: lmpnet.analysis.read_lammps('network.data', 'relax.atoms')")  # fmt: skip
     return 1 if failed else 0

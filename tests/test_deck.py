@@ -129,19 +129,22 @@ def test_engine_decks_use_only_allowed_commands(small, tmp_path, law, options, t
     commands = _commands(text)
     assert set(commands) <= ALLOWED, set(commands) - ALLOWED
     assert {"shell", "python", "include", "jump", "label", "next"}.isdisjoint(commands)
-    # The only variable expanded is the folder ${dir}; no continuation lines, no quotes, no
-    # comment after a command.
+    # The only variables expanded are the folder ${dir} and the ${quote} around paths (a
+    # folder with spaces stays one word); no continuation lines, no other quotes, no comment
+    # after a command.
     body = "\n".join(_command_lines(text))
-    assert set(re.findall(r"\$\{?\w*\}?", body)) == {"${dir}"}
+    assert set(re.findall(r"\$\{?\w*\}?", body)) == {"${dir}", "${quote}"}
     assert not any(line.endswith("&") for line in _command_lines(text))
-    assert not set("'\";#`") & set(body)
+    quoted = [line for line in _command_lines(text) if set("'\"") & set(line)]
+    assert quoted == ["variable        quote index '\"'"]
+    assert not set("'\";#`") & set(body.replace(quoted[0], ""))
     coeff_lines = [line.split() for line in text.splitlines() if line.startswith("bond_coeff")]
     data = (tmp_path / "network.data").read_text()
     n_types = result.options["n_bond_types"]
     if table:
         assert sorted(int(words[1]) for words in coeff_lines) == list(range(1, n_types + 1))
         for words in coeff_lines:
-            assert words[2:] == ["${dir}/springs.table", f"T{words[1]}"]
+            assert words[2:] == ["${quote}${dir}/springs.table${quote}", f"T{words[1]}"]
         assert "Bond Coeffs" not in data
         assert commands.index("bond_style") < commands.index("read_data")
     else:

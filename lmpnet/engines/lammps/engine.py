@@ -239,6 +239,9 @@ def write_relax_deck(
     ``table_max`` and ``table_error`` (per-bond energy error bound, tables only).
     """
     folder = Path(folder)
+    if any(c in str(folder) for c in '"\n\r'):  # spaces are fine: the deck quotes its paths
+        raise ParameterError(f"workdir = {str(folder)!r}: LAMMPS cannot read a path with a "
+                             "double quote or a line break in it; use another folder")  # fmt: skip
     if (springs.bending is None) != (network.n_angles == 0):
         raise ParameterError(
             f"the network has {network.n_angles} angle(s) but the springs carry "
