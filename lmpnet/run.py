@@ -188,7 +188,7 @@ class RunReport:
 
     path: Path
     scene: str | None
-    seeds: tuple[int, ...]
+    seeds: Sequence[int]
     computed: tuple[str, ...]
     skipped: tuple[str, ...]
     failed: Mapping[str, str]
@@ -425,6 +425,18 @@ def _check_processes(processes) -> int:
     return processes
 
 
+def _check_budget(scene: Scene, plan_: Plan, store_path, processes: int) -> None:
+    """Refuse a run past this machine's memory (a realization per worker) or the store's disk."""
+    from lmpnet.budget import check_disk
+    from lmpnet.scene import _check_memory
+
+    _check_memory(scene, processes=min(processes, scene.network.realizations))
+    nodes, edges = scene.size()
+    what = f"network.realizations = {scene.network.realizations}"
+    check_disk(what, store_path, scene.network.realizations, nodes, edges,
+               len(plan_.realization_stages))  # fmt: skip
+
+
 def read_results(store: Store, keys: Sequence[str] | None = None) -> list[dict[str, Any]]:
     """The realizations of ``store`` as :func:`~lmpnet.scene.run_realization` dicts, by key.
 
@@ -486,6 +498,7 @@ def run_scene(
             f"e.g. {str(Path(store_path) / ((scene.name or 'scene') + '.h5'))!r}"
         )
     plan_ = plan(scene)
+    _check_budget(scene, plan_, store_path, processes)  # before a store or a key is made
     text = scene.source or scene.to_toml()
     store = Store.create(store_path, text, _provenance(scene, plan_), exist_ok=True)
     store.repair()  # an unreadable part is moved aside, and computed again below

@@ -84,6 +84,7 @@ import numpy as np
 
 from lmpnet import analysis, bending, rigidity
 from lmpnet import statistics as stats
+from lmpnet.budget import check_memory, network_size
 from lmpnet.engines import reference
 from lmpnet.engines.lammps.datafile import bond_types
 from lmpnet.engines.lammps.engine import LammpsOptions
@@ -463,9 +464,22 @@ class Scene:
         return scene
 
     @property
-    def seeds(self) -> tuple[int, ...]:
-        """The seeds of the realizations: ``seed, seed + 1, ...``."""
-        return tuple(range(self.network.seed, self.network.seed + self.network.realizations))
+    def seeds(self) -> range:
+        """The seeds of the realizations: ``seed, seed + 1, ...`` (a range: never a list of a
+        billion numbers)."""
+        return range(self.network.seed, self.network.seed + self.network.realizations)
+
+    def size(self) -> tuple[int, int]:
+        """``(nodes, edges)`` of one realization's network, from the parameters alone
+        (:func:`lmpnet.budget.network_size`; angles count as edges)."""
+        nodes, edges = network_size(self.network.kind, self.network.dim, self.network.params)
+        return nodes, edges * (3 if self.bending.kb > 0 else 1)
+
+    def size_setting(self) -> str:
+        """The settings that make the network's size, as ``network.nx = 50, network.ny = 58``."""
+        names = ("n_nodes", "neighbors") if self.network.kind == "IV" else ("nx", "ny", "nz")
+        return ", ".join(f"network.{name} = {self.network.params[name]!r}" for name in names
+                         if name in self.network.params)  # fmt: skip
 
     @property
     def effects(self) -> tuple[str, ...]:
@@ -568,6 +582,7 @@ def _check_together(scene: Scene) -> None:
     if q == ("figures",):
         raise ParameterError("measure.quantities = ['figures']: figures draw the other "
                              "measurements; add at least one of them")  # fmt: skip
+    _check_memory(scene)  # before building the first seed's network: nothing too big is built
     network = build_network(scene, scene.network.seed)
     opts = scene.engine.lammps
     if opts is not None and opts.style_for(scene.law.name) == "table":
@@ -578,6 +593,16 @@ def _check_together(scene: Scene) -> None:
                 f"{scene.network.seed} (more than {MAX_TABLE_TYPES} take minutes to read): set "
                 f"engine.stiffness_bins <= {MAX_TABLE_TYPES}, or use the exact bond style"
             )
+
+
+def _check_memory(scene: Scene, processes: int = 1) -> None:
+    """Refuse a scene whose realization (``processes`` at once) would not fit in memory."""
+    nodes, edges = scene.size()
+    opts, points, types = scene.engine.lammps, 0, 0
+    if opts is not None and opts.style_for(scene.law.name) == "table":
+        points, types = opts.table_points, min(max(edges, 1), MAX_TABLE_TYPES)
+    what = scene.size_setting() + (f", engine.table_points = {points}" if types else "")
+    check_memory(what, nodes, edges, points, types, processes=processes)
 
 
 def build_network(scene: Scene, seed: int) -> Network:
@@ -609,6 +634,9 @@ def build_network(scene: Scene, seed: int) -> Network:
         text = str(error)
         named = any(text.startswith(f"{key} =") for key in [*section.params, "seed"])
         raise ParameterError(("network." if named else "network: ") + text) from error
+    except MemoryError as error:  # the estimate (lmpnet.budget) let it through: say so
+        raise ParameterError(f"{scene.size_setting()}: the network of seed {seed} does not fit "
+                             "in this process's memory") from error
 
 
 def schema(kind: str = "I", dim: int = 2) -> dict[str, tuple[str, Any, str]]:

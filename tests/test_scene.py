@@ -294,7 +294,7 @@ def test_bundled_scenes_load_plan_and_hold_only_fixed_names(name):
 
 def test_quick_scene_is_small_and_a_file_loads_by_path(tmp_path):
     quick = load_scene("quick")
-    assert quick.seeds == (0, 1) and quick.measure.quantities == ("statistics",)
+    assert tuple(quick.seeds) == (0, 1) and quick.measure.quantities == ("statistics",)
     path = tmp_path / "mine.toml"
     path.write_text(quick.source)
     assert load_scene(path) == quick and load_scene(str(path)).name == "mine"

@@ -61,6 +61,7 @@ from pathlib import Path
 import numpy as np
 
 import lmpnet
+from lmpnet.budget import table_points_check
 from lmpnet.engines.lammps import parallel
 from lmpnet.engines.lammps.datafile import bond_types, check_closest_images, write_data
 from lmpnet.engines.lammps.deck import Deck
@@ -122,7 +123,8 @@ class LammpsOptions:
         timestep: time step of the damped-dynamics styles fire and quickmin.
         bond_style: harmonic law: ``harmonic`` (default) or ``table``; quartic law: ``class2``
             (default) or ``table``.
-        table_points: rows per table section (``bond_style table spline N``).
+        table_points: rows per table section (``bond_style table spline N``), at most
+            :data:`lmpnet.budget.MAX_TABLE_POINTS` (100 000: more buys no accuracy).
         table_max: table end ``r_max``; default :func:`~lmpnet.engines.lammps.tables.table_range`.
         stiffness_bins: bin the per-bond stiffness into at most this many types per coefficient.
         workdir: folder for the files and the log; default a temporary folder, removed after a
@@ -165,6 +167,7 @@ class LammpsOptions:
         _integer("maxiter", self.maxiter, lo=1)
         _integer("maxeval", self.maxeval, lo=1)
         _integer("table_points", self.table_points, lo=2)
+        table_points_check(self.table_points)
         if self.table_max is not None:
             _number("table_max", self.table_max, lo=0.0, lo_open=True)
         if self.stiffness_bins is not None:
