@@ -166,7 +166,7 @@ examples:
 Each folder holds network.data, springs.table (table bond styles only) and relax.lmp, exactly
 as the LAMMPS engine writes them: on one rank lmp reproduces `lmpnet run` bit for bit (unless
 the engine needed recovery attempts, which the deck does not hold). The deck writes
-relax.atoms (id type x y fx fy) and relax.bonds (per bond: atom IDs, length, dx dy, force,
+relax.atoms (id type x y z fx fy) and relax.bonds (per bond: atom IDs, length, dx dy, force,
 fx fy, energy), which lmpnet.analysis.read_lammps reads (through MDAnalysis)."""
 
 _PLOT_EPILOG = """\

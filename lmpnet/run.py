@@ -586,7 +586,7 @@ def write_decks(
     realization as :func:`run_scene` does (bit for bit on one rank, when LAMMPS converges at its
     first attempt: the engine's recovery attempts from a stalled minimization are not in the
     deck) and writes the dumps
-    ``relax.atoms`` (``id type x y fx fy``) and ``relax.bonds`` (per bond: atom IDs, length,
+    ``relax.atoms`` (``id type x y z fx fy``) and ``relax.bonds`` (per bond: atom IDs, length,
     ``dx dy``, force, ``fx fy``, energy), which :func:`lmpnet.analysis.read_lammps` reads with
     MDAnalysis. ``folder/scene.toml`` keeps the scene. A scene of the reference engine gets the
     default :class:`~lmpnet.engines.lammps.LammpsOptions`.

@@ -131,9 +131,17 @@ def test_boundary_type_must_exist(relaxed_runs):
     np.testing.assert_array_equal(network.boundary, relaxed.network.interior)
 
 
+def _without_z(text: str) -> str:
+    """A dump of lmpnet before issue 16: ``id type x y fx fy`` (no z column)."""
+    lines = text.splitlines()
+    assert lines[8] == "ITEM: ATOMS id type x y z fx fy"
+    body = [" ".join(w[:4] + w[5:]) for w in (line.split() for line in lines[9:])]
+    return "\n".join([*lines[:8], "ITEM: ATOMS id type x y fx fy", *body]) + "\n"
+
+
 def test_unreadable_dumps_are_refused_with_the_reason(relaxed_runs, tmp_path):
     _, folder = relaxed_runs["I", "harmonic"]
-    text = (folder / "relax.atoms").read_text()
+    text = _without_z((folder / "relax.atoms").read_text())  # dumps without z
     other_2d = tmp_path / "other.dump"
     other_2d.write_text(
         text.replace("ITEM: ATOMS id type x y fx fy", "ITEM: ATOMS id type x y vx vy")

@@ -23,9 +23,17 @@ measured on MDAnalysis 2.11:
   order and the atom order within each bond are lost. The edges are therefore read from the
   ``Bonds`` section's integer columns, in bond-ID order (edge ``b`` is bond ID rank ``b``).
 - The LAMMPSDUMP reader refuses a dump without a ``z`` column ("No coordinate information
-  detected"); lmpnet's dumps are 2D (``id type x y fx fy``). Those are read with
-  :func:`lmpnet.engines.lammps.output.read_atoms` (exact); another 2D dump is refused with
-  a message saying to add ``z`` to its columns.
+  detected"). lmpnet's dumps have one also in 2D (``id type x y z fx fy``, ``z = 0``), so
+  ``MDAnalysis.Universe("network.data", "relax.atoms", format="LAMMPSDUMP")`` loads the
+  bonds and the trajectory (float32, shifted by the box origin; tested); dumps of earlier
+  lmpnet versions (``id type x y fx fy``) are read with
+  :func:`lmpnet.engines.lammps.output.read_atoms` (exact); another dump without ``z`` is
+  refused with a message saying to add ``z`` to its columns.
+
+OVITO reads the same pair (its LAMMPS data and dump importers) but takes the data file's box
+as periodic in every direction: a data file cannot record LAMMPS's shrink-wrapped ``s s p``
+boundary, so turn periodicity off in OVITO's simulation-cell panel for a network held at its
+boundary (bonds that seem to cross the box are drawn across it otherwise).
 
 What a data file cannot tell: the spring law and its constants. The returned network has
 ``k = 1``, ``D = l0`` and ``l0`` from the data file's positions; measures of geometry
@@ -88,7 +96,7 @@ def _dump_positions(data_file: Path, dump: Path, ids: np.ndarray, atom_style: st
         if columns != _LMPNET_DUMP:
             raise ParameterError(
                 f"dump {dump} has columns {' '.join(columns)}: MDAnalysis's LAMMPSDUMP reader "
-                "needs x y z; add z to the dump's columns (or write lmpnet's 'id type x y fx fy')"
+                "needs x y z; add z to the dump's columns (as lmpnet's 'id type x y z fx fy')"
             )
         if not np.array_equal(ids, np.arange(1, len(ids) + 1)):
             raise ParameterError(f"data file {data_file}: atom IDs are not 1..{len(ids)}")
@@ -139,7 +147,7 @@ def read_lammps(
         data_file: a LAMMPS data file with ``Atoms`` and ``Bonds`` sections (lmpnet's
             ``network.data``, or one written by LAMMPS's ``write_data``).
         dump: a LAMMPS atom dump with columns ``id`` and unscaled ``x y`` (and ``z``, which
-            MDAnalysis requires, unless it is lmpnet's own ``id type x y fx fy``); its last
+            MDAnalysis requires, unless it is an older lmpnet's ``id type x y fx fy``); its last
             frame is the configuration returned. None: the data file's positions.
         boundary_type: the atom type of the held (boundary) nodes (lmpnet writes 2).
         atom_style: the ``Atoms`` columns in MDAnalysis's words (:data:`ATOM_STYLE`, for LAMMPS

@@ -324,7 +324,8 @@ def write_relax_deck(
         deck.add("timeout", label="lifted", seconds="off")
     if options.per_bond:
         deck.add("bond_computes", label="relax", vectors=axes("d"), forces=axes("f"))
-    coordinates = ("xu", "yu") if network.periodic else axes("")
+    # Always x y z (xu yu zu): MDAnalysis's LAMMPSDUMP reader needs z, also in 2D (z = 0).
+    coordinates = ("xu", "yu", "zu") if network.periodic else ("x", "y", "z")
     deck.add("output", label="relax", coordinates=coordinates, forces=axes("f"))
     if options.per_bond:
         deck.add("bond_dump", label="relax")

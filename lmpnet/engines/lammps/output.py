@@ -77,18 +77,40 @@ def _read_table(path: Path, header_lines: int, columns: int) -> np.ndarray:
     return values.reshape(expected, columns)
 
 
+def _atom_columns(path: Path) -> list[str]:
+    with open(path) as f:
+        for number, line in enumerate(f):
+            if line.startswith("ITEM: ATOMS"):
+                return line.split()[2:]
+            if number > 8:
+                break
+    raise LammpsError(f"dump {path} has no 'ITEM: ATOMS' line in its header")
+
+
 def read_atoms(path: str | Path, n_nodes: int, dim: int = 2) -> dict[str, np.ndarray]:
-    """Positions ``(N, d)`` and forces ``(N, d)`` of a ``write_dump ... id type x y fx fy`` (3D:
-    ``x y z fx fy fz``)."""
-    table = _read_table(Path(path), 9, 2 + 2 * dim)
+    """Positions ``(N, d)`` and forces ``(N, d)`` of a ``write_dump ... id type x y z fx fy``
+    (3D: ``... fx fy fz``; periodic cells ``xu yu zu``), found by the header's column names,
+    so that dumps of earlier lmpnet versions (2D ``id type x y fx fy``) read too."""
+    path = Path(path)
+    columns = _atom_columns(path)
+    table = _read_table(path, 9, len(columns))
     if len(table) != n_nodes:
         raise LammpsError(f"dump {path} has {len(table)} atoms; the network has {n_nodes}")
-    ids = table[:, 0].astype(np.int64)
+
+    def column(*names: str) -> int:
+        for name in names:
+            if name in columns:
+                return columns.index(name)
+        raise LammpsError(f"dump {path} has columns {' '.join(columns)}; no {' or '.join(names)}")
+
+    ids = table[:, column("id")].astype(np.int64)
     order = np.argsort(ids)
     if not np.array_equal(ids[order], np.arange(1, n_nodes + 1)):
         raise LammpsError(f"dump {path}: atom IDs are not 1..{n_nodes}")
     table = table[order]
-    return {"positions": table[:, 2 : 2 + dim], "forces": table[:, 2 + dim :]}
+    x = [column(a, a + "u") for a in "xyz"[:dim]]
+    f = [column("f" + a) for a in "xyz"[:dim]]
+    return {"positions": table[:, x], "forces": table[:, f]}
 
 
 def read_bonds(path: str | Path, edges: np.ndarray, dim: int = 2) -> dict[str, np.ndarray]:
