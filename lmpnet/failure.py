@@ -46,7 +46,7 @@ from tqdm.auto import tqdm
 
 from lmpnet.errors import ParameterError
 from lmpnet.network import Network
-from lmpnet.relaxation import Relaxed, relax, sheared_positions
+from lmpnet.relaxation import Relaxed, relax, sheared_positions, step_options
 from lmpnet.shear import stress, stress_error
 
 __all__ = [
@@ -253,7 +253,10 @@ def load_to_failure(
         until: ``"rigidity"`` stops after the increment at which the network stops spanning;
             ``"max_strain"`` goes on to ``max_strain`` (or until no spring is left).
         progress: a tqdm bar over the increments (stderr).
-        **options: :func:`lmpnet.relax` options (``ftol`` defaults to ``relaxed.ftol``).
+        **options: :func:`lmpnet.relax` options (``ftol`` defaults to ``relaxed.ftol``). A
+            ``workdir`` keeps every relaxation's files in its own subfolder:
+            ``increment-0001`` (the loaded state of increment 1), ``increment-0001-round-1``
+            (relaxed again after the springs of round 1 broke), ...
 
     Returns:
         A :class:`Failure`.
@@ -301,7 +304,8 @@ def load_to_failure(
             x = affine_positions(network, state.positions, mode, increment)
             held = network.boundary
             x[held] = affine_positions(network, network.start_positions[held], mode, strain)
-            state = relax(network, law, engine, positions=x, **options)
+            state = relax(network, law, engine, positions=x,
+                          **step_options(options, f"increment-{n:04d}"))  # fmt: skip
             relaxations += 1
         peak = stress(state) * area_factor(strain)
         round_ = 0
@@ -328,7 +332,8 @@ def load_to_failure(
             detached.append(springs[gone])
             detached_nodes.append(nodes[np.setdiff1d(np.arange(network.n_nodes), kept_nodes)])
             network, nodes, springs = part, nodes[kept_nodes], springs[kept_springs]
-            state = relax(network, law, engine, positions=state.positions[kept_nodes], **options)
+            state = relax(network, law, engine, positions=state.positions[kept_nodes],
+                          **step_options(options, f"increment-{n:04d}-round-{round_}"))
             relaxations += 1
         rows["strain"].append(strain)
         rows["peak"].append(peak)

@@ -36,7 +36,7 @@ from lmpnet.errors import ConvergenceError, ParameterError
 from lmpnet.network import Network
 from lmpnet.springs import Springs, check_law
 
-__all__ = ["ENGINES", "STARTS", "Relaxed", "force_floor", "relax"]
+__all__ = ["ENGINES", "STARTS", "Relaxed", "force_floor", "relax", "step_options"]
 
 STARTS = ("positions", "harmonic")
 """Where :func:`relax` starts the engine from (see its ``start`` argument)."""
@@ -227,6 +227,18 @@ def force_floor(springs: Springs, network: Network, positions: np.ndarray) -> fl
     if springs.bending is not None:
         total += springs.bending.force_floor_terms(x)
     return float(np.finfo(float).eps * np.sqrt(total[network.interior].sum()))
+
+
+def step_options(options: Mapping[str, Any], name: str) -> dict[str, Any]:
+    """``options`` for one relaxation of a sequence: a ``workdir`` becomes its subfolder
+    ``name``, so that every step keeps its own files (deck, data file, dumps, log) instead of
+    overwriting the previous step's. Without a ``workdir`` the options are returned as given."""
+    options = dict(options)
+    if options.get("workdir") is not None:
+        from pathlib import Path
+
+        options["workdir"] = Path(options["workdir"]) / name
+    return options
 
 
 def sheared_positions(network: Network, positions: np.ndarray, gamma: float) -> np.ndarray:

@@ -51,7 +51,7 @@ from lmpnet.bending import Bending
 from lmpnet.errors import ParameterError
 from lmpnet.generate import reference_modulus
 from lmpnet.network import Network
-from lmpnet.relaxation import Relaxed, relax
+from lmpnet.relaxation import Relaxed, relax, step_options
 from lmpnet.rigidity import ModulusVerdict, classify_modulus
 
 __all__ = [
@@ -253,13 +253,15 @@ def shear_modulus(
         average: ``"virial"`` or ``"length_weighted"`` stress.
         rigidity: classify the modulus as rigid or floppy (``verdict``; instant for springs in
             tension, 1-20 s at the paper's size for springs at rest near z = 4).
-        **options: :func:`lmpnet.relax` options, for every relaxation.
+        **options: :func:`lmpnet.relax` options, for every relaxation. A ``workdir`` keeps
+            each one's files in its own subfolder: ``relax`` (a network given), ``shear-plus``,
+            ``shear-minus``.
     """
     if not (np.isfinite(gamma) and gamma > 0):
         raise ParameterError(f"gamma = {gamma!r}; expected a finite strain step > 0")
-    relaxed = _relaxed(state, law, engine, options)
-    plus = shear(relaxed, gamma, **options)
-    minus = shear(relaxed, -gamma, **options)
+    relaxed = _relaxed(state, law, engine, step_options(options, "relax"))
+    plus = shear(relaxed, gamma, **step_options(options, "shear-plus"))
+    minus = shear(relaxed, -gamma, **step_options(options, "shear-minus"))
     s_plus, s_minus = stress(plus, average), stress(minus, average)
     mu = (s_plus[0, 1] - s_minus[0, 1]) / (2.0 * gamma)
     scale = relaxed.network.area / relaxed.bond_lengths.sum() if average != "virial" else 1.0
@@ -387,15 +389,18 @@ def stress_strain(
     """Stress against strain, each strain reached from the previous one (continuation).
 
     ``gammas`` are total strains from the relaxed state, visited in the order given; each
-    state starts from the previous relaxed one, sheared by the difference.
+    state starts from the previous relaxed one, sheared by the difference. With a ``workdir``
+    option every relaxation keeps its files in its own subfolder: ``relax`` (when ``state`` is
+    a network) and ``strain-001``, ``strain-002``, ... in the order of ``gammas`` (each with
+    its deck, data file, dumps and log: the whole curve can be replayed or viewed).
     """
     gammas = np.asarray(gammas, dtype=float)
     if gammas.ndim != 1 or len(gammas) == 0 or not np.isfinite(gammas).all():
         raise ParameterError(f"gammas = {gammas!r}; expected a non-empty 1D list of finite strains")
-    current = _relaxed(state, law, engine, options)
+    current = _relaxed(state, law, engine, step_options(options, "relax"))
     states = []
-    for gamma in gammas:
-        current = shear(current, gamma - current.gamma, **options)
+    for n, gamma in enumerate(gammas, 1):
+        current = shear(current, gamma - current.gamma, **step_options(options, f"strain-{n:03d}"))
         states.append(current)
     return StressStrain(
         gammas=gammas,
