@@ -3,6 +3,8 @@
 The public names are re-exported here; each is defined in the module of its concept.
 """
 
+import logging as _logging
+
 from lmpnet.bending import Bending
 from lmpnet.engines.lammps.library import preload_mpi as _preload_mpi
 from lmpnet.errors import (
@@ -18,6 +20,10 @@ from lmpnet.relaxation import Relaxed, relax
 from lmpnet.springs import Springs
 
 __version__ = "0.1.0"
+
+# Logging is off unless the application turns it on (``lmpnet -v``, or logging.basicConfig):
+# a library's loggers get a NullHandler, so Python's last-resort handler prints nothing.
+_logging.getLogger("lmpnet").addHandler(_logging.NullHandler())
 
 # The LAMMPS wheel's libmpi.so.12 sits off the loader path: load it now, so that LAMMPS loads
 # after `import lmpnet` with no LD_LIBRARY_PATH (see lmpnet.engines.lammps.library).

@@ -5,6 +5,9 @@ lmpnet run SCENE            a scene's realizations, in parallel, into a results 
 lmpnet deck SCENE -o DIR    the LAMMPS input of each realization, to run with lmp or mpiexec
 lmpnet plot RESULTS.h5      the figures of a store, as PNG files
 lmpnet info                 what LAMMPS build is loaded, and from where
+lmpnet --version            lmpnet's version; -v before the command logs what happens (stderr)
+
+Also ``python -m lmpnet ...``.
 
 Exit status: 0 success; 1 a realization, a deck or the summary failed (everything else was
 done and kept), or the store is another scene's; 2 bad usage, an invalid scene or no such
@@ -187,6 +190,12 @@ def build_parser() -> argparse.ArgumentParser:
         "quick start:  lmpnet run quick && lmpnet plot quick.h5",
         formatter_class=_Formatter,
     )
+    import lmpnet
+
+    parser.add_argument("--version", action="version", version=f"lmpnet {lmpnet.__version__}")
+    parser.add_argument("--verbose", "-v", action="count", default=0,
+                        help="log what lmpnet does to stderr as it happens (the LAMMPS engine's "
+                        "recovery attempts, store repairs); -vv adds every relaxation")  # fmt: skip
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
 
     def command(name, help_, description, epilog=None):
@@ -264,11 +273,29 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _logging(verbose: int) -> None:
+    """``-v``: the ``lmpnet`` loggers at INFO to stderr; ``-vv``: DEBUG. Off by default."""
+    import logging
+
+    if not verbose:
+        return
+    logger = logging.getLogger("lmpnet")
+    logger.setLevel(logging.INFO if verbose == 1 else logging.DEBUG)
+    if not any(getattr(h, "_lmpnet_cli", False) for h in logger.handlers):
+        handler = logging.StreamHandler(sys.stderr)
+        handler.setFormatter(logging.Formatter("%(asctime)s %(name)s %(levelname)s: %(message)s",
+                                               "%H:%M:%S"))  # fmt: skip
+        handler._lmpnet_cli = True
+        logger.addHandler(handler)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line ``argv`` (default ``sys.argv[1:]``); return the exit status."""
     parser = build_parser()
     args = parser.parse_args(argv)
     from lmpnet.errors import ParameterError
+
+    _logging(args.verbose)
 
     try:
         return args.run(args)

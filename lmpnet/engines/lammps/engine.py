@@ -52,6 +52,7 @@ in the subfolder ``attempt-n``; each folder runs unchanged with ``lmp -in relax.
 from __future__ import annotations
 
 import dataclasses
+import logging
 import shutil
 import tempfile
 import time
@@ -86,6 +87,10 @@ __all__ = [
     "stable_timestep",
     "write_relax_deck",
 ]
+
+logger = logging.getLogger(__name__)
+"""Recovery attempts are logged as they start (INFO) and every attempt's outcome (DEBUG):
+``lmpnet -v`` / ``-vv``, or ``logging.basicConfig(level=logging.INFO)`` in a script."""
 
 MIN_STYLES = ("cg", "hftn", "sd", "fire", "quickmin")
 LINE_SEARCHES = ("quadratic", "backtrack", "forcezero")
@@ -544,6 +549,10 @@ def relax(network: Network, springs: Springs, start: np.ndarray, *, ftol: float,
         )
         if n > 1 and style in DAMPED:
             run_opts = dataclasses.replace(run_opts, timestep=stable_timestep(judged, network, x))
+        if n > 1:
+            logger.info("LAMMPS recovery attempt %d (%d nodes): %s, line %s, %s; from |F|_2 = "
+                        "%.3g (ftol %.3g), maxeval %d", n, network.n_nodes, style, line, why,
+                        best["force_norm"], ftol, cap)  # fmt: skip
         try:
             out = _attempt(sub, network, springs, x, ftol, run_opts)
         except LammpsError as error:
@@ -551,6 +560,7 @@ def relax(network: Network, springs: Springs, start: np.ndarray, *, ftol: float,
                 raise _damped_hint(error, opts, springs, network, x) from error
             message = str(error).split("\n(LAMMPS log kept at", 1)[0].splitlines()[0]
             attempts.append(_record(n, run_opts, why, 0, 0, f"LAMMPS error: {message}", None))
+            logger.warning("LAMMPS recovery attempt %d failed: %s", n, message)
             logs.append(parallel.on_root(_read_if_there, sub / LOG_FILE))
             note = "a recovery attempt failed"
             break
@@ -574,6 +584,9 @@ def relax(network: Network, springs: Springs, start: np.ndarray, *, ftol: float,
                     force_norm, folder=None if own_folder else str(sub))
         )  # fmt: skip
         out["force_norm"] = force_norm
+        logger.debug("LAMMPS attempt %d: %s, %d iterations, %d evaluations, |F|_2 = %.3g "
+                     "(ftol %.3g): %s", n, style, stats.iterations, stats.evaluations,
+                     force_norm, ftol, stats.stop_reason)  # fmt: skip
         if best is None or force_norm < best["force_norm"]:
             best = out
         if force_norm <= ftol or not opts.recover:
