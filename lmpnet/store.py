@@ -126,6 +126,7 @@ import h5py
 import numpy as np
 
 from lmpnet.records import Realization
+from lmpnet.units import describe
 
 __all__ = [
     "FORMAT",
@@ -147,6 +148,8 @@ _JSON = "json_attributes"
 # The attributes the store sets on a realization's group; a run's own attributes may not use them.
 _WRITER = ("key", "status", "written_at", "written_by", "lmpnet_version", "lammps_version")
 _INFO = (*_WRITER, "error", "error_type", "traceback")
+# A group's description of its scalar attributes (lmpnet.units): not part of the record read back.
+_DESCRIBED = ("units_of", "description_of")
 _ASIDE = "corrupt"  # where Store.repair moves the files it cannot read: run.h5.d/corrupt/
 # What h5py raises on a file that is not (or no longer) HDF5: truncated, zero-length, random.
 _UNREADABLE = (OSError, KeyError, RuntimeError, ValueError)
@@ -281,7 +284,7 @@ def _get_attrs(obj: h5py.HLObject) -> dict[str, Any]:
     encoded = set(obj.attrs.get(_JSON, ()))
     out = {}
     for name, value in obj.attrs.items():
-        if name == _JSON:
+        if name == _JSON or name in _DESCRIBED:
             continue
         if name in encoded:
             value = json.loads(value)
@@ -308,19 +311,41 @@ def _write_tree(group: h5py.Group, arrays: Mapping[str, Any], attrs: Mapping[str
             continue
         array = np.asarray(value)
         if array.dtype.kind == "U":
-            group.create_dataset(path, data=array.astype(object), dtype=h5py.string_dtype())
+            dataset = group.create_dataset(path, data=array.astype(object),
+                                           dtype=h5py.string_dtype())  # fmt: skip
         elif array.dtype.kind in "biufc":
-            group.create_dataset(path, data=array)
+            dataset = group.create_dataset(path, data=array)
         else:
             raise TypeError(
                 f"array {path!r} has dtype {array.dtype}; expected numbers, booleans or strings"
             )
+        _describe(dataset, path)
     by_group: dict[str, dict[str, Any]] = {}
     for path, value in attrs.items():
         parent, _, name = _check_path(path, "attribute").rpartition("/")
         by_group.setdefault(parent, {})[name] = value
     for parent, values in by_group.items():
-        _set_attrs(group.require_group(parent) if parent else group, values)
+        _set_attrs(group.require_group(parent) if parent else group,
+                   {**values, **_descriptions(parent, values)})  # fmt: skip
+
+
+def _describe(dataset: h5py.Dataset, path: str) -> None:
+    """A dataset's ``units`` and ``description`` (:mod:`lmpnet.units`), where it has them."""
+    found = describe(path)
+    if found is not None:
+        dataset.attrs["units"], dataset.attrs["description"] = found
+    elif h5py.check_string_dtype(dataset.dtype):
+        dataset.attrs["units"], dataset.attrs["description"] = "text", path.rpartition("/")[2]
+
+
+def _descriptions(parent: str, values: Mapping[str, Any]) -> dict[str, Any]:
+    """``units_of`` and ``description_of`` (``{name: ...}``) for a group's scalar attributes."""
+    units, descriptions = {}, {}
+    for name in values:
+        found = describe(f"{parent}/{name}" if parent else name)
+        if found is not None:
+            units[name], descriptions[name] = found
+    return {"units_of": units, "description_of": descriptions} if units else {}
 
 
 def _read_tree(group: h5py.Group) -> tuple[dict[str, Any], dict[str, Any]]:
@@ -761,7 +786,8 @@ class Store:
 
     def _commit(self, target: Path, group: str, arrays, attrs, info) -> None:
         """Write ``group`` of a new file, then rename it to ``target``: all or nothing."""
-        reserved = sorted(set(attrs) & {*_INFO, _JSON})
+        reserved = sorted(set(attrs) & {*_INFO, _JSON}
+                          | {a for a in attrs if a.rpartition("/")[2] in _DESCRIBED})  # fmt: skip
         if reserved:
             raise ValueError(f"attrs {reserved} are reserved for the store (see store._INFO)")
         info = {
