@@ -95,7 +95,8 @@ def _run(args: argparse.Namespace) -> int:
     report = run_scene(scene, out, processes=args.processes, scheduler=args.scheduler,
                        progress=not args.no_progress, resume=not args.no_resume)  # fmt: skip
     print(report.text())
-    print(f"\nfigures: lmpnet plot {report.path}")
+    if not report.figures:
+        print(f"\nfigures: lmpnet plot {report.path}")
     return 0 if report.ok else 1
 
 
@@ -177,9 +178,11 @@ examples:
   lmpnet plot quick.h5                     PNGs into quick_figures/
   lmpnet plot modulus.h5 -o figures/
 
-Drawn from what the store holds: network.png (first realization, coloured by stretch),
-lengths.png, stretches.png, qq_lengths.png (against the four laws, best marked), degrees.png,
-and pores.png, qq_pores.png, modulus.png, stress_strain.png when measured."""
+Drawn for what the store's scene measured, and nothing else: network.png (first realization,
+coloured by stretch) always; lengths.png and qq_lengths.png (against the four laws, best
+marked) for lengths; stretches.png; pores.png, qq_pores.png; degrees.png (also lengths.png and
+degrees.png for statistics); modulus.png; stress_strain.png; failure.png. A scene that
+measures "figures" gets them from `lmpnet run` itself, into RESULTS_figures/."""
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -184,6 +184,7 @@ class RunReport:
         summary_error: why the ensemble stages failed, else None.
         repaired: the store's unreadable files this run moved aside (:meth:`Store.repair`),
             one line each: the file, why, where it went; their realizations were recomputed.
+        figures: the PNG files drawn (scenes that measure ``figures``; :func:`draw_figures`).
     """
 
     path: Path
@@ -198,6 +199,7 @@ class RunReport:
     summary: Mapping[str, Any] | None = field(default=None, repr=False)
     summary_error: str | None = None
     repaired: tuple[str, ...] = ()
+    figures: tuple[Path, ...] = ()
 
     def __post_init__(self) -> None:
         for name in ("failed", "timings", "stage_timings"):
@@ -236,6 +238,9 @@ class RunReport:
         elif self.summary is not None:
             lines.append(f"summary   {', '.join(self.summary['stages_run']) or '-'} (in /summary)")
             lines += _summary_lines(self.summary)
+        if self.figures:
+            lines.append(f"figures   {len(self.figures)} PNG(s) in {self.figures[0].parent}: "
+                         f"{' '.join(p.name for p in self.figures)}")  # fmt: skip
         return "\n".join(lines)
 
 
@@ -458,8 +463,10 @@ def run_scene(
     scheduler=None,
     progress: bool = True,
     resume: bool = True,
+    figures_folder: str | os.PathLike | None = None,
 ) -> RunReport:
-    """Run every realization of ``scene`` into the store at ``store_path``, then its summary.
+    """Run every realization of ``scene`` into the store at ``store_path``, then its summary
+    (and, when the scene measures ``figures``, its PNGs: :func:`draw_figures`).
 
     Args:
         scene: the scene (:func:`lmpnet.scene.load_scene`).
@@ -472,6 +479,8 @@ def run_scene(
         progress: show a progress bar (stderr).
         resume: skip the realizations already in the store (default). ``False`` computes
             every realization again, each replacing its stored one when it is committed.
+        figures_folder: where a scene that measures ``figures`` gets its PNGs (default:
+            ``RESULTS_figures/`` beside the store, as ``lmpnet plot``).
 
     Returns:
         A :class:`RunReport`; its ``failed`` realizations are in the store as failures.
@@ -553,8 +562,17 @@ def run_scene(
     t2 = time.perf_counter()
     store.consolidate()
     t3 = time.perf_counter()
+    figures: tuple[Path, ...] = ()
+    if "figures" in plan_.stages and summary is not None:
+        folder = figures_folder or store.path.with_name(f"{store.path.stem}_figures")
+        try:
+            figures = tuple(draw_figures(store, folder))
+        except Exception as error:
+            summary_error = f"figures: {type(error).__name__}: {error}"
+    t4 = time.perf_counter()
     order = [keys[s] for s in scene.seeds]
-    steps = {"realizations": t1 - t0, "summary": t2 - t1, "consolidate": t3 - t2, "total": t3 - t0}
+    steps = {"realizations": t1 - t0, "summary": t2 - t1, "consolidate": t3 - t2,
+             "figures": t4 - t3, "total": t4 - t0}  # fmt: skip
     return RunReport(
         path=store.path,
         scene=scene.name,
@@ -568,6 +586,7 @@ def run_scene(
         summary=summary,
         summary_error=summary_error,
         repaired=tuple(store.repaired),
+        figures=figures,
     )
 
 
@@ -636,20 +655,37 @@ def _sample(results, measure: str, sample: str):
     return None
 
 
-def draw_figures(store: Store | str | os.PathLike, folder: str | os.PathLike) -> list[Path]:
-    """Draw the figures of a store's realizations as PNG files (:mod:`lmpnet.plot`).
+FIGURES: Mapping[str, tuple[str, ...]] = MappingProxyType({
+    "lengths": ("lengths.png", "qq_lengths.png"),
+    "stretches": ("stretches.png",),
+    "pores": ("pores.png", "qq_pores.png"),
+    "degrees": ("degrees.png",),
+    "statistics": ("lengths.png", "degrees.png"),  # its mean length and degree, as distributions
+    "modulus": ("modulus.png",),
+    "stress_strain": ("stress_strain.png",),
+    "failure": ("failure.png",),
+})  # fmt: skip
+"""The figures of each measurement (``measure.quantities``) that has any; ``network.png`` (the
+first realization) is drawn for every store. ``rigidity`` has none (its numbers are in the
+summary); a QQ figure is left out when its sample is constant (nothing to rank)."""
 
-    What the store holds decides what is drawn, each from the stored arrays only:
+
+def draw_figures(store: Store | str | os.PathLike, folder: str | os.PathLike) -> list[Path]:
+    """Draw the figures of what a store's scene measured, as PNG files (:mod:`lmpnet.plot`).
+
+    The scene's ``measure.quantities`` decide what is drawn (:data:`FIGURES`), each from the
+    stored arrays only; nothing the scene did not measure is drawn:
 
     - ``network.png``: the first realization, relaxed, edges coloured by stretch ``l1 / l0``
-      (the initial network if nothing was relaxed);
-    - ``lengths.png``, ``stretches.png``: pooled histograms of the bond lengths (relaxed, and
-      initial) and of the stretches, computed from the stored positions;
-    - ``qq_lengths.png``: the pooled relaxed lengths against the four laws, the best marked;
-    - ``pores.png``, ``qq_pores.png``: pore areas, if measured;
-    - ``degrees.png``: node degrees (from the stored networks);
-    - ``modulus.png``: ``mu / mu0`` per realization, if measured; ``stress_strain.png``: the
-      curves, if measured; ``failure.png``: the loadings to failure, if measured.
+      (the initial network if nothing was relaxed); always;
+    - ``lengths.png`` (``lengths``, ``statistics``), ``stretches.png`` (``stretches``): pooled
+      histograms of the bond lengths (relaxed, and initial) and of the stretches, computed from
+      the stored positions; ``qq_lengths.png`` (``lengths``): the pooled relaxed lengths
+      against the four laws, the best marked;
+    - ``pores.png``, ``qq_pores.png``: pore areas (``pores``);
+    - ``degrees.png``: node degrees (``degrees``, ``statistics``);
+    - ``modulus.png``: ``mu / mu0`` per realization (``modulus``); ``stress_strain.png``: the
+      curves (``stress_strain``); ``failure.png``: the loadings to failure (``failure``).
 
     Args:
         store: a :class:`~lmpnet.store.Store` or its path.
@@ -687,6 +723,8 @@ def draw_figures(store: Store | str | os.PathLike, folder: str | os.PathLike) ->
         ax.set_title(title_, fontsize="medium")
         return fig, ax
 
+    measured = set(_scene_of(store.scene_text).measure.quantities)
+    wanted = {name for m in measured for name in FIGURES.get(m, ())}
     networks = [stage_network(r["generate"]) for r in results]
     relaxed = all("relax" in r for r in results)
     positions = [r["relax"]["positions"] for r in results] if relaxed else None
@@ -707,15 +745,16 @@ def draw_figures(store: Store | str | os.PathLike, folder: str | os.PathLike) ->
         pairs = list(zip(networks, positions, strict=True))
         lengths = {"relaxed": np.concatenate([analysis.bond_lengths(n, x) for n, x in pairs]),
                    "initial": initial}  # fmt: skip
-    fig, ax = axes()
-    plot.histogram(ax, lengths, xlabel="bond length / l_tri")
-    save(fig, "lengths.png")
-    if relaxed and all(np.all(n.l0 > 0) for n in networks):
+    if "lengths.png" in wanted:
+        fig, ax = axes()
+        plot.histogram(ax, lengths, xlabel="bond length / l_tri")
+        save(fig, "lengths.png")
+    if "stretches.png" in wanted and relaxed and all(np.all(n.l0 > 0) for n in networks):
         fig, ax = axes()
         plot.histogram(ax, np.concatenate([analysis.stretches(n, x) for n, x in pairs]),
                        xlabel="stretch l1 / l0")  # fmt: skip
         save(fig, "stretches.png")
-    if relaxed and _rankable(lengths["relaxed"]):
+    if "qq_lengths.png" in wanted and relaxed and _rankable(lengths["relaxed"]):
         fig, ax = axes(size=(6.4, 6.4))
         plot.law_panel(ax, lengths["relaxed"], unit=" / l_tri", title=title + ": relaxed lengths")
         save(fig, "qq_lengths.png")
@@ -732,9 +771,10 @@ def draw_figures(store: Store | str | os.PathLike, folder: str | os.PathLike) ->
                            title=title + ": relaxed pore areas")  # fmt: skip
             save(fig, "qq_pores.png")
 
-    fig, ax = axes()
-    plot.degree_distribution(ax, np.concatenate([analysis.degrees(n) for n in networks]))
-    save(fig, "degrees.png")
+    if "degrees.png" in wanted:
+        fig, ax = axes()
+        plot.degree_distribution(ax, np.concatenate([analysis.degrees(n) for n in networks]))
+        save(fig, "degrees.png")
 
     if "shear_modulus" in results[0]:
         seeds = [r["seed"] for r in results]

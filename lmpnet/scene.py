@@ -750,13 +750,14 @@ STAGES: Mapping[str, tuple[str, str]] = MappingProxyType({
     "pool": ("ensemble", "each sample concatenated over the realizations; modulus mean, std"),
     "rank": ("ensemble", "analysis.rank of each pooled length, stretch and pore sample"),
     "statistics_table": ("ensemble", "mean and std over realizations, as a markdown table"),
-    "figures": ("ensemble", "lmpnet.plot of the pooled samples: drawn and saved by the runner"),
+    "figures": ("ensemble", "the PNGs of every measurement that has one (lmpnet.run.FIGURES), "
+                            "drawn from the store by run_scene into RESULTS_figures/"),
 })
 # fmt: on
 """Every stage, in the order stages run: ``name -> (scope, what it does)``. The realization
 stages run in :func:`run_realization`, one seed at a time; the ensemble stages after all
-realizations, in :func:`lmpnet.run.summarize` (but ``figures``: ``lmpnet plot`` draws them from
-the store)."""
+realizations, in :func:`lmpnet.run.summarize` (but ``figures``: :func:`lmpnet.run.run_scene`
+draws them from the store once it is consolidated, as ``lmpnet plot`` does)."""
 
 
 @dataclass(frozen=True)

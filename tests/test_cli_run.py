@@ -153,9 +153,9 @@ def test_plot_draws_the_figures_of_the_store(quick, tmp_path, capsys):
     path, _ = quick
     assert main(["plot", str(path), "-o", str(tmp_path / "figures")]) == 0
     printed = capsys.readouterr().out.split()
-    # No qq_lengths.png: class I held at its lattice sites relaxes to the regular lattice, and
-    # a constant sample has no law to draw (the summary says "not ranked").
-    names = {"network.png", "lengths.png", "stretches.png", "degrees.png"}
+    # quick measures statistics only: its mean length and degree as distributions (issue 16:
+    # nothing the scene did not measure, so no stretches.png and no qq_lengths.png).
+    names = {"network.png", "lengths.png", "degrees.png"}
     assert {os.path.basename(p) for p in printed} == names
     for name in names:
         data = (tmp_path / "figures" / name).read_bytes()
