@@ -102,7 +102,7 @@ def _run(args: argparse.Namespace) -> int:
 
 def _deck(args: argparse.Namespace) -> int:
     from lmpnet.engines.lammps.library import lmp_command, mpiexec_command
-    from lmpnet.run import write_decks
+    from lmpnet.run import deck_protocol, write_decks
 
     scene = _scene(args.scene)
     seeds = scene.seeds if args.seed is None else [args.seed]
@@ -114,11 +114,11 @@ def _deck(args: argparse.Namespace) -> int:
         except ValueError as error:  # ParameterError, NetworkError: this seed only
             print(f"seed {seed}: no deck: {error}", file=sys.stderr)
             failed += 1
-    if scene.engine.name != "lammps":
-        print(f"note: the scene's engine is {scene.engine.name!r}; the decks use LAMMPS's "
-              "default options")  # fmt: skip
     print(f"wrote {len(written)} deck(s) into {Path(args.output)}/: "
           f"{', '.join(p.name for p in written)}")  # fmt: skip
+    _, notes = deck_protocol(scene)
+    print(f"the scene's protocol (also in {Path(args.output) / 'PROTOCOL.txt'}):")
+    print("\n".join(f"  {line}" for line in notes))
     if written:
         try:
             lmp = " ".join(lmp_command())

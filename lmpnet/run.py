@@ -65,7 +65,10 @@ from lmpnet.records import mapping_to_record, summary_to_mapping
 from lmpnet.scene import Plan, Scene, load_scene, plan, run_realization
 from lmpnet.store import Store, realization_key
 
-__all__ = ["RunReport", "draw_figures", "read_results", "run_scene", "summarize", "write_decks"]
+__all__ = [
+    "FIGURES", "RunReport", "deck_protocol", "draw_figures", "read_results", "run_scene",
+    "summarize", "write_decks",
+]  # fmt: skip
 
 _plan_of = plan  # summarize's argument is called plan
 
@@ -593,22 +596,101 @@ def run_scene(
 # -- what a person runs or looks at: decks and figures -------------------------------------------
 
 
+def deck_protocol(scene: Scene) -> tuple[tuple[tuple[str, float, bool], ...], list[str]]:
+    """What a scene's deck (:func:`write_decks`) holds of the scene's protocol, and what not.
+
+    Returns:
+        ``(shears, notes)``: the sheared relaxations the deck appends after its relaxation
+        (``(label, gamma, from_relaxed)``, see :func:`~lmpnet.engines.lammps.write_relax_deck`:
+        ``shear_plus``/``shear_minus`` of the modulus, ``strain_001``... of the stress-strain
+        curve, by continuation), and one line per stage of the plan saying whether the deck
+        runs it, and if not, what does.
+    """
+    plan_ = plan(scene)
+    stages = plan_.stages
+    shears: list[tuple[str, float, bool]] = []
+    notes: list[str] = []
+    periodic = scene.network.params.get("periodic", False)
+    if "relax" in stages:
+        notes.append("in the deck: relax (relax.lmp's minimize, the engine's first attempt: "
+                     "the same maxeval, options and start); dumps relax.atoms, relax.bonds")
+    else:
+        notes.append("in the deck: no minimize, as in the scene (its measurements need no "
+                     "relaxation): the deck evaluates the initial network (run 0) and dumps it")
+    sheared = [s for s in ("shear_modulus", "stress_strain") if s in stages]
+    if sheared and periodic:
+        notes.append(f"NOT in the deck: {', '.join(sheared)} (a periodic cell is sheared by "
+                     "tilting it, which these decks do not do): run it with lmpnet run")
+    elif sheared:
+        if "shear_modulus" in stages:
+            g = scene.shear.gamma
+            shears += [("shear_plus", g, True), ("shear_minus", -g, True)]
+            notes.append(f"in the deck: shear_modulus: shear_plus, shear_minus (gamma = +-{g!r}"
+                         " from the relaxed state, each relaxed); dumps shear_plus.atoms/.bonds,"
+                         " shear_minus.atoms/.bonds; mu = (sigma_xy(+) - sigma_xy(-)) / 2 gamma "
+                         "from the bond dumps (lmpnet.shear.stress)")
+        if "stress_strain" in stages:
+            current = 0.0
+            for n, gamma in enumerate(scene.shear.gammas, 1):
+                delta = gamma - current  # as lmpnet.shear.stress_strain computes it
+                shears.append((f"strain_{n:03d}", delta, n == 1))
+                current = current + delta
+            notes.append(f"in the deck: stress_strain: strain_001..strain_"
+                         f"{len(scene.shear.gammas):03d} (each from the one before); dumps "
+                         "strain_NNN.atoms/.bonds")
+    if scene.engine.start == "harmonic" and "relax" in stages:
+        notes.append("differs: engine.start = 'harmonic' (the engine starts each relaxation "
+                     "from the exact harmonic solution); the deck starts from the positions")
+    if scene.engine.name != "lammps":
+        notes.append(f"differs: the scene's engine is {scene.engine.name!r}; the deck is LAMMPS "
+                     "with the default LammpsOptions")
+    opts = scene.engine.lammps
+    if shears and opts is not None and opts.style_for(scene.law.name) == "table":
+        notes.append("differs: bond_style table: the shears use the relaxation's tables, the "
+                     "engine tabulates each sheared start's range (agreement to the tables' "
+                     "accuracy, not bit for bit)")
+    if "failure" in stages:
+        notes.append("NOT in the deck: failure (breaking springs between relaxations is "
+                     "lmpnet's loop, lmpnet.failure.load_to_failure): run it with lmpnet run")
+    if "rigidity" in stages:
+        notes.append("NOT in the deck: rigidity (the pebble game and the linear modulus are "
+                     "numpy/scipy, lmpnet.rigidity), no LAMMPS")
+    measures = [s for s in ("lengths", "stretches", "pores", "degrees", "statistics")
+                if s in stages]  # fmt: skip
+    if measures:
+        notes.append(f"NOT in the deck: {', '.join(measures)} (measured by lmpnet.analysis from "
+                     "the dumps: lmpnet.analysis.read_lammps('network.data', 'relax.atoms'))")
+    ensemble = list(plan_.ensemble_stages)
+    if ensemble:
+        notes.append(f"NOT in the deck: the ensemble stages {', '.join(ensemble)} (lmpnet run, "
+                     "over every realization)")
+    notes.append("as run by lmpnet: bit for bit on one rank when LAMMPS converges at its first "
+                 "attempt; the engine's recovery attempts after a stalled minimization are not "
+                 "in the deck")
+    return tuple(shears), notes
+
+
 def write_decks(
     scene: Scene, folder: str | os.PathLike, seeds: Sequence[int] | None = None
 ) -> list[Path]:
-    """Write the LAMMPS input of each realization's relaxation, to run by hand.
+    """Write the LAMMPS input of each realization's protocol, to run by hand.
 
     For each seed, ``folder/seed_XXXXX/`` gets ``network.data``, ``springs.table`` (table bond
     styles only) and ``relax.lmp``, written by
-    :func:`lmpnet.engines.lammps.write_relax_deck` exactly as the LAMMPS engine writes them, so
+    :func:`lmpnet.engines.lammps.write_relax_deck` as the LAMMPS engine writes them, so
     ``lmp -in relax.lmp`` (or ``mpiexec -n P lmp -in relax.lmp``) run in that folder relaxes the
-    realization as :func:`run_scene` does (bit for bit on one rank, when LAMMPS converges at its
-    first attempt: the engine's recovery attempts from a stalled minimization are not in the
-    deck) and writes the dumps
-    ``relax.atoms`` (``id type x y z fx fy``) and ``relax.bonds`` (per bond: atom IDs, length,
-    ``dx dy``, force, ``fx fy``, energy), which :func:`lmpnet.analysis.read_lammps` reads with
-    MDAnalysis. ``folder/scene.toml`` keeps the scene. A scene of the reference engine gets the
-    default :class:`~lmpnet.engines.lammps.LammpsOptions`.
+    realization as :func:`run_scene` does, with the engine's first attempt's options (its
+    ``maxeval`` is capped at ``attempt_maxeval``), and then, for a scene that measures the
+    modulus or a stress-strain curve, shears and relaxes it as :func:`run_scene` does
+    (:func:`deck_protocol`). It is bit for bit :func:`run_scene`'s on one rank when LAMMPS
+    converges at its first attempt (the engine's recovery attempts after a stalled
+    minimization are not in the deck). It writes the dumps ``relax.atoms``
+    (``id type x y z fx fy``) and ``relax.bonds`` (per bond: atom IDs, length, ``dx dy``,
+    force, ``fx fy``, energy), and ``shear_plus``, ``shear_minus``, ``strain_001``...
+    ``.atoms``/``.bonds`` for the shears, which :func:`lmpnet.analysis.read_lammps` and
+    MDAnalysis read. ``folder/scene.toml`` keeps the scene and ``folder/PROTOCOL.txt`` says,
+    stage by stage, what the decks run and what they leave out. A scene of the reference
+    engine gets the default :class:`~lmpnet.engines.lammps.LammpsOptions`.
 
     Args:
         scene: the scene.
@@ -622,25 +704,28 @@ def write_decks(
         ParameterError: a seed whose network cannot be built (an unreachable deletion
             fraction), or that a table bond style refuses (``NetworkError``, a ``ValueError``).
     """
-    from dataclasses import fields, replace
+    from dataclasses import replace
 
     from lmpnet.engines.lammps import LammpsOptions, write_relax_deck
+    from lmpnet.engines.lammps.engine import first_attempt
     from lmpnet.scene import build_network
     from lmpnet.springs import Springs
 
-    options = scene.engine.lammps or LammpsOptions()
-    if "per_bond" in {f.name for f in fields(LammpsOptions)}:
-        options = replace(options, per_bond=True)  # a deck run by hand writes every dump
+    # The engine's first attempt (maxeval capped at attempt_maxeval); every dump written.
+    options = first_attempt(replace(scene.engine.lammps or LammpsOptions(), per_bond=True))
+    shears, notes = deck_protocol(scene)
+    relaxes = "relax" in plan(scene).stages
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     (folder / "scene.toml").write_text(scene.source or scene.to_toml())
+    (folder / "PROTOCOL.txt").write_text("".join(f"{line}\n" for line in notes))
     written = []
     for seed in scene.seeds if seeds is None else seeds:
         network = build_network(scene, seed)
         springs = Springs.of(network, scene.law.name)
         target = folder / realization_key(seed)
         write_relax_deck(target, network, springs, network.start_positions, scene.engine.ftol,
-                         options)
+                         options, minimize=relaxes, shears=shears)  # fmt: skip
         written.append(target)
     return written
 

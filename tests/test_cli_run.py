@@ -111,13 +111,15 @@ def test_a_bad_scene_is_a_usage_error(tmp_path, capsys):
 
 
 def test_deck_writes_one_folder_per_seed(decks, tmp_path, capsys):
-    assert sorted(p.name for p in decks.iterdir()) == ["scene.toml", "seed_00000", "seed_00001"]
+    assert sorted(p.name for p in decks.iterdir()) == ["PROTOCOL.txt", "scene.toml", "seed_00000",
+                                                       "seed_00001"]
     for name in ("seed_00000", "seed_00001"):
         assert {p.name for p in (decks / name).iterdir()} == {"network.data", "relax.lmp"}
     assert load_scene(decks / "scene.toml") == load_scene("quick")
     assert main(["deck", "quick", "-o", str(tmp_path), "--seed", "1"]) == 0
     out = capsys.readouterr().out
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["scene.toml", "seed_00001"]
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert names == ["PROTOCOL.txt", "scene.toml", "seed_00001"]
     assert "lmp -in relax.lmp" in out and "mpiexec -n 2 lmp -in relax.lmp" in out
 
 

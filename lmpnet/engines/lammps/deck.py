@@ -29,10 +29,11 @@ COMMANDS = frozenset({
     "angle_style",
     "read_data", "bond_coeff", "neighbor", "neigh_modify", "comm_modify", "group", "fix",
     "thermo_style", "thermo_modify", "thermo", "timestep", "timer", "min_style", "min_modify",
-    "minimize", "compute", "run", "write_dump", "uncompute",
+    "minimize", "compute", "run", "write_dump", "uncompute", "set",
 })  # fmt: skip
 """Every LAMMPS command a deck of lmpnet may hold: nothing that runs programs (``shell``,
-``python``) or reads other input (``include``, ``jump``). :meth:`Deck.add` enforces it."""
+``python``) or reads other input (``include``, ``jump``); ``set`` moves atoms (the shears of a
+scene's deck). :meth:`Deck.add` enforces it."""
 
 
 class _Template(string.Template):

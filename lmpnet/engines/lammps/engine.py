@@ -82,6 +82,7 @@ __all__ = [
     "MIN_STYLES",
     "LammpsOptions",
     "evaluate",
+    "first_attempt",
     "relax",
     "run_deck",
     "stable_timestep",
@@ -238,10 +239,19 @@ def write_relax_deck(
     ftol: float,
     options: LammpsOptions,
     minimize: bool = True,
+    shears: tuple[tuple[str, float, bool], ...] = (),
 ) -> dict:
     """Write data file, tables and ``relax.lmp`` into ``folder``; return what was written.
 
     With ``minimize=False`` the deck only evaluates energy and forces at ``start`` (``run 0``).
+
+    ``shears`` (a scene's deck, :func:`lmpnet.run.write_decks`; the engine never passes any)
+    appends, after the relaxation, one sheared relaxation per ``(label, gamma, from_relaxed)``:
+    every node moved by ``x += gamma (y - y_c)`` (:func:`lmpnet.relaxation.sheared_positions`)
+    from the relaxed state (``from_relaxed``) or from the state before it, then minimized with
+    the same options, and dumped to ``LABEL.atoms`` and ``LABEL.bonds``: the shears of
+    :func:`lmpnet.shear.shear_modulus` and the continuation of
+    :func:`lmpnet.shear.stress_strain`, in memory instead of a fresh data file each.
 
     The returned dict has ``deck`` (path), ``types`` (the :class:`BondTypes`), ``style``,
     ``table_max`` and ``table_error`` (per-bond energy error bound, tables only).
@@ -327,13 +337,39 @@ def write_relax_deck(
         )  # fmt: skip
     if timed:
         deck.add("timeout", label="lifted", seconds="off")
-    if options.per_bond:
-        deck.add("bond_computes", label="relax", vectors=axes("d"), forces=axes("f"))
     # Always x y z (xu yu zu): MDAnalysis's LAMMPSDUMP reader needs z, also in 2D (z = 0).
     coordinates = ("xu", "yu", "zu") if network.periodic else ("x", "y", "z")
-    deck.add("output", label="relax", coordinates=coordinates, forces=axes("f"))
-    if options.per_bond:
-        deck.add("bond_dump", label="relax")
+
+    def output(label: str) -> None:
+        if options.per_bond:
+            deck.add("bond_computes", label=label, vectors=axes("d"), forces=axes("f"))
+        deck.add("output", label=label, coordinates=coordinates, forces=axes("f"))
+        if options.per_bond:
+            deck.add("bond_dump", label=label)
+
+    output("relax")
+    if shears:
+        if network.periodic or not minimize:
+            raise ParameterError("shears in a deck: for a relaxed network held at its boundary")
+        y_c = 0.5 * (network.cell[1] + network.cell[dim + 1])
+        deck.add("store_relaxed", coordinates=axes(""))
+    for label, gamma, from_relaxed in shears:
+        x, y = ("f_relaxed[1]", "f_relaxed[2]") if from_relaxed else ("x", "y")
+        deck.add("shear", label=label, gamma=float(gamma), y_c=float(y_c), x=x, y=y,
+                 origin="relaxed" if from_relaxed else "previous")  # fmt: skip
+        if from_relaxed:
+            for i, axis in enumerate("yz"[: dim - 1], 2):
+                deck.add("restore", label=label, axis=axis, source=f"f_relaxed[{i}]")
+        if timed:
+            deck.add("timeout", label=label, seconds=float(options.timeout))
+        deck.add(
+            "minimize", label=label, min_style=options.min_style, dmax=options.dmax,
+            line=options.line, etol=float(options.etol), ftol=float(ftol),
+            maxiter=options.maxiter, maxeval=options.maxeval,
+        )  # fmt: skip
+        if timed:
+            deck.add("timeout", label="lifted", seconds="off")
+        output(label)
     (folder / DECK_FILE).write_text(deck.text)
     written["deck"] = folder / DECK_FILE
     return written
@@ -490,6 +526,15 @@ def _damped_hint(error: LammpsError, opts, springs, network, start) -> LammpsErr
         "is stable",
         log=error.log,
     )
+
+
+def first_attempt(opts: LammpsOptions) -> LammpsOptions:
+    """The options of :func:`relax`'s first LAMMPS run: with ``recover`` its ``maxeval`` is
+    capped at ``attempt_maxeval`` (and fire's and quickmin's ``maxiter`` at that cap), as a
+    deck written to reproduce it must be (:func:`lmpnet.run.write_decks`)."""
+    cap = min(opts.maxeval, opts.attempt_maxeval) if opts.recover else opts.maxeval
+    maxiter = min(opts.maxiter, cap) if opts.min_style in DAMPED else opts.maxiter
+    return dataclasses.replace(opts, maxeval=cap, maxiter=maxiter)
 
 
 def _next_style(attempts: list[dict], style: str, stop: str, progress: float) -> tuple:
