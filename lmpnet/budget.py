@@ -80,19 +80,39 @@ def free_disk(path: str | os.PathLike) -> int | None:
 def network_size(kind: str, dim: int, params: Mapping[str, Any]) -> tuple[int, int]:
     """``(nodes, edges)`` of a class's network, from its parameters alone (upper bounds).
 
-    Lattice classes (I-III): ``nx * ny`` nodes and at most 3 edges per node in 2D, half the
-    ``nx * ny * nz`` grid points and at most 6 edges per node in 3D; class IV: ``n_nodes`` and
-    at most ``neighbors`` edges per node. Parameters of the wrong type count as 0 (the
-    generator names them).
+    Lattice classes (I-III, diluted): ``nx * ny`` nodes and at most 3 edges per node in 2D,
+    half the ``nx * ny * nz`` grid points and at most 6 edges per node in 3D; class IV:
+    ``n_nodes`` and at most ``neighbors`` edges per node; delaunay: ``n_nodes``, 3 edges per
+    node; voronoi: 2 vertices and 3 walls per cell; mikado: the expected crossings of
+    ``n_fibres`` segments of ``length`` in a square of ``side`` (``n^2 L^2 / (pi S^2)``, at
+    most every pair) plus the fibres' ends, 2 edges per node. A network read from a file
+    (``"file"``) counts 0 here (its size is the file's). Parameters of the wrong type count as
+    0 (the generator names them).
     """
 
-    def number(name, default):
+    def number(name, default=0):
         value = params.get(name, default)
         return value if isinstance(value, int) and not isinstance(value, bool) else 0
 
+    def real(name):
+        value = params.get(name, 0.0)
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+        return float(value) if ok and value == value else 0.0
+
     if kind == "IV":
-        nodes = number("n_nodes", 0)
-        return nodes, nodes * number("neighbors", 0)
+        nodes = number("n_nodes")
+        return nodes, nodes * number("neighbors")
+    if kind == "delaunay":
+        return number("n_nodes"), 3 * number("n_nodes")
+    if kind == "voronoi":
+        return 2 * number("n_cells"), 3 * number("n_cells")
+    if kind == "mikado":
+        n, side = number("n_fibres"), real("side")
+        expected = n * n * real("length") ** 2 / (3.141592653589793 * side * side) if side else 0
+        nodes = int(min(n * (n - 1) // 2, 2 * expected)) + 2 * n
+        return nodes, 2 * nodes
+    if kind not in ("I", "II", "III", "diluted"):
+        return 0, 0  # "file", or a class this estimate does not know
     if dim == 3:
         nodes = number("nx", 0) * number("ny", 0) * number("nz", 0) // 2
         return nodes, 6 * nodes

@@ -28,6 +28,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
+from lmpnet.angles import DEFAULT_MAX_DEVIATION, angles_at, choose_angles
 from lmpnet.errors import NetworkError
 
 __all__ = ["Network"]
@@ -372,28 +373,26 @@ class Network:
             kb: bending stiffness (energy/rad^2), a scalar or one per chosen angle, >= 0;
                 angles with ``kb = 0`` are left out (``kb = 0`` everywhere: no angles at all,
                 exactly the network without bending).
-            pairs: ``"consecutive"`` or ``"straight"`` (:func:`lmpnet.bending.choose_angles`).
+            pairs: ``"consecutive"`` or ``"straight"`` (:func:`lmpnet.angles.choose_angles`).
             max_deviation: radians from pi of a ``"straight"`` pair (default 30 degrees).
             theta0: rest angles, one per chosen angle; default the initial angles.
 
         Any angles the network had are replaced.
         """
-        from lmpnet import bending
-
         if max_deviation is None:
-            max_deviation = bending.DEFAULT_MAX_DEVIATION
+            max_deviation = DEFAULT_MAX_DEVIATION
         elif pairs != "straight":
             raise NetworkError(f"max_deviation = {max_deviation!r} is for pairs = 'straight' only")
-        angles = bending.choose_angles(self.positions, self.edges, pairs, max_deviation)
-        kb = _per_edge("kb", kb, len(angles), float, 0.0, per="chosen angle")
+        chosen = choose_angles(self.positions, self.edges, pairs, max_deviation)
+        kb = _per_edge("kb", kb, len(chosen), float, 0.0, per="chosen angle")
         bad = ~(np.isfinite(kb) & (kb >= 0))
         if bad.any():
             a = _first_bad(bad)
             raise NetworkError(f"kb[{a}] = {float(kb[a])!r}; bending stiffness must be >= 0")
         keep = kb > 0
         if theta0 is not None:
-            theta0 = _per_edge("theta0", theta0, len(angles), float, 0.0, "chosen angle")[keep]
-        return dataclasses.replace(self, angles=angles[keep], bending_k=kb[keep], theta0=theta0)
+            theta0 = _per_edge("theta0", theta0, len(chosen), float, 0.0, "chosen angle")[keep]
+        return dataclasses.replace(self, angles=chosen[keep], bending_k=kb[keep], theta0=theta0)
 
     def keep_edges(self, keep: np.ndarray, **changes) -> Network:
         """A validated copy with only the edges selected by ``keep`` (mask or indices).
@@ -467,16 +466,25 @@ class Network:
     def to_networkx(self, positions: np.ndarray | None = None):
         """The network as a ``networkx.Graph``.
 
-        Nodes carry ``pos`` (a tuple of ``d`` coordinates) and ``boundary``; edges carry ``k``,
+        Nodes carry ``pos`` (a tuple of ``d`` coordinates) and ``boundary`` (held nodes also
+        ``held_at``, their :attr:`held_positions` row, when there are any); edges carry ``k``,
         ``l0``, ``rest_length``, ``stiffness_disorder``, ``index`` (the edge's row in
-        ``edges``) and, periodic, ``image`` (its cell shift). Angles are not exported.
+        ``edges``) and, periodic, ``image`` (its cell shift); the graph carries ``kind``,
+        ``seed``, ``cell`` and, periodic, ``tilt``. Angles are not exported.
+        :meth:`from_networkx` reads it back.
         """
         import networkx as nx
 
         x = self.positions if positions is None else self.check_positions(positions)
-        graph = nx.Graph(kind=self.kind, seed=self.seed, cell=self.cell)
+        tilt = {"tilt": self.tilt} if self.periodic else {}
+        graph = nx.Graph(kind=self.kind, seed=self.seed, cell=self.cell, **tilt)
+        held_at = {}
+        if self.held_positions is not None:  # where held nodes are held, when not where they are
+            held_at = dict(zip(np.flatnonzero(self.boundary).tolist(),
+                               map(tuple, self.held_positions.tolist()), strict=True))  # fmt: skip
         for i in range(self.n_nodes):
-            graph.add_node(i, pos=tuple(map(float, x[i])), boundary=bool(self.boundary[i]))
+            at = {"held_at": held_at[i]} if i in held_at else {}
+            graph.add_node(i, pos=tuple(map(float, x[i])), boundary=bool(self.boundary[i]), **at)
         for b, (i, j) in enumerate(self.edges.tolist()):
             image = {} if self.images is None else {"image": tuple(self.images[b].tolist())}
             graph.add_edge(
@@ -490,6 +498,15 @@ class Network:
                 **image,
             )
         return graph
+
+    @classmethod
+    def from_networkx(cls, graph, pos="pos", **options) -> Network:
+        """A network from a ``networkx`` graph, the inverse of :meth:`to_networkx`; see
+        :func:`lmpnet.readers.from_networkx` for ``pos`` and the ``options`` (``boundary``,
+        ``strict``, ``cell``, ``k``, ``rest_length``)."""
+        from lmpnet.readers import from_networkx
+
+        return from_networkx(graph, pos, **options)
 
     def __reduce__(self):
         # Pickle (for worker processes) through the validating constructor; proxies become dicts.
@@ -532,8 +549,6 @@ def _has_edges(keys: np.ndarray, pairs: np.ndarray, n: int) -> np.ndarray:
 
 def _check_angles(n, edges, positions, angles, bending_k, theta0):
     """Validated ``angles (A, 3)``, ``bending_k (A,)``, ``theta0 (A,)`` (module docstring)."""
-    from lmpnet.bending import angles_at
-
     angles = np.empty((0, 3), dtype=np.int64) if angles is None else np.asarray(angles)
     if angles.size == 0:
         angles = np.empty((0, 3), dtype=np.int64)
