@@ -76,3 +76,20 @@ def test_the_printed_lmp_line_runs_for_a_folder_with_spaces(small, tmp_path, cap
 def test_a_folder_with_a_double_quote_is_refused(small, tmp_path):
     with pytest.raises(lmpnet.ParameterError, match="double quote"):
         lmpnet.relax(small, workdir=tmp_path / 'say "cheese"')
+
+
+def test_lmpnet_run_with_a_tmpdir_with_spaces(tmp_path):
+    # The case: TMPDIR="$PWD/t mp" lmpnet run ... failed every realization.
+    spaced = tmp_path / "t mp"
+    spaced.mkdir()
+    scene = tmp_path / "s.toml"
+    scene.write_text("[network]\nkind = 'III'\nnx = 10\nny = 10\nrealizations = 2\n"
+                     "[measure]\nquantities = ['lengths']\n")  # fmt: skip
+    env = dict(os.environ, TMPDIR=str(spaced))
+    env.pop("LD_LIBRARY_PATH", None)
+    done = subprocess.run([str(Path(sys.executable).parent / "lmpnet"), "run", str(scene),
+                           "--out", str(tmp_path / "r.h5"), "-p", "1", "--no-progress"],
+                          env=env, capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+    assert "failed    0" in done.stdout
+    assert list(spaced.iterdir()) == []
