@@ -5,6 +5,9 @@ lmpnet run SCENE            a scene's realizations, in parallel, into a results 
 lmpnet deck SCENE -o DIR    the LAMMPS input of each realization, to run with lmp or mpiexec
 lmpnet plot RESULTS.h5      the figures of a store, as PNG files
 lmpnet info                 what LAMMPS build is loaded, and from where
+lmpnet --version            lmpnet's version; -v before the command logs what happens (stderr)
+
+Also ``python -m lmpnet ...``.
 
 Exit status: 0 success; 1 a realization, a deck or the summary failed (everything else was
 done and kept), or the store is another scene's; 2 bad usage, an invalid scene or no such
@@ -15,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import shlex
 import sys
 import textwrap
 from pathlib import Path
@@ -79,20 +83,26 @@ def _scenes(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from lmpnet.errors import ParameterError
     from lmpnet.run import run_scene
 
     scene = _scene(args.scene)
-    out = args.out or f"{scene.name or 'scene'}.h5"
+    name = f"{scene.name or 'scene'}.h5"
+    out = args.out or name
+    if Path(out).is_dir():
+        raise ParameterError(f"--out {out!r} is a directory; expected the store's run file, "
+                             f"e.g. {str(Path(out) / name)!r}")  # fmt: skip
     report = run_scene(scene, out, processes=args.processes, scheduler=args.scheduler,
                        progress=not args.no_progress, resume=not args.no_resume)  # fmt: skip
     print(report.text())
-    print(f"\nfigures: lmpnet plot {report.path}")
+    if not report.figures:
+        print(f"\nfigures: lmpnet plot {report.path}")
     return 0 if report.ok else 1
 
 
 def _deck(args: argparse.Namespace) -> int:
     from lmpnet.engines.lammps.library import lmp_command, mpiexec_command
-    from lmpnet.run import write_decks
+    from lmpnet.run import deck_protocol, write_decks
 
     scene = _scene(args.scene)
     seeds = scene.seeds if args.seed is None else [args.seed]
@@ -104,22 +114,23 @@ def _deck(args: argparse.Namespace) -> int:
         except ValueError as error:  # ParameterError, NetworkError: this seed only
             print(f"seed {seed}: no deck: {error}", file=sys.stderr)
             failed += 1
-    if scene.engine.name != "lammps":
-        print(f"note: the scene's engine is {scene.engine.name!r}; the decks use LAMMPS's "
-              "default options")  # fmt: skip
     print(f"wrote {len(written)} deck(s) into {Path(args.output)}/: "
           f"{', '.join(p.name for p in written)}")  # fmt: skip
+    _, notes = deck_protocol(scene)
+    print(f"the scene's protocol (also in {Path(args.output) / 'PROTOCOL.txt'}):")
+    print("\n".join(f"  {line}" for line in notes))
     if written:
         try:
             lmp = " ".join(lmp_command())
             mpiexec = " ".join(mpiexec_command(2))
         except Exception:  # pragma: no cover - a broken installation: print the plain names
             lmp, mpiexec = "lmp", "mpiexec -n 2"
-        folder = written[0]
+        folder = shlex.quote(str(written[0]))  # a folder with spaces is one word
+        deck = shlex.quote(str(written[0] / "relax.lmp"))
         print(f"run one in its folder (writes relax.atoms, relax.bonds, log.lammps):\n"
               f"    cd {folder} && lmp -in relax.lmp\n"
               f"    cd {folder} && mpiexec -n 2 lmp -in relax.lmp\n"
-              f"or from anywhere: lmp -var dir {folder} -in {folder}/relax.lmp\n"
+              f"or from anywhere: lmp -var dir {folder} -in {deck}\n"
               f"(this installation's lmp: {lmp}; mpiexec: {mpiexec})\n"
               "read it: lmpnet.analysis.read_lammps('network.data', 'relax.atoms')")  # fmt: skip
     return 1 if failed else 0
@@ -159,7 +170,7 @@ examples:
 Each folder holds network.data, springs.table (table bond styles only) and relax.lmp, exactly
 as the LAMMPS engine writes them: on one rank lmp reproduces `lmpnet run` bit for bit (unless
 the engine needed recovery attempts, which the deck does not hold). The deck writes
-relax.atoms (id type x y fx fy) and relax.bonds (per bond: atom IDs, length, dx dy, force,
+relax.atoms (id type x y z fx fy) and relax.bonds (per bond: atom IDs, length, dx dy, force,
 fx fy, energy), which lmpnet.analysis.read_lammps reads (through MDAnalysis)."""
 
 _PLOT_EPILOG = """\
@@ -167,9 +178,11 @@ examples:
   lmpnet plot quick.h5                     PNGs into quick_figures/
   lmpnet plot modulus.h5 -o figures/
 
-Drawn from what the store holds: network.png (first realization, coloured by stretch),
-lengths.png, stretches.png, qq_lengths.png (against the four laws, best marked), degrees.png,
-and pores.png, qq_pores.png, modulus.png, stress_strain.png when measured."""
+Drawn for what the store's scene measured, and nothing else: network.png (first realization,
+coloured by stretch) always; lengths.png and qq_lengths.png (against the four laws, best
+marked) for lengths; stretches.png; pores.png, qq_pores.png; degrees.png (also lengths.png and
+degrees.png for statistics); modulus.png; stress_strain.png; failure.png. A scene that
+measures "figures" gets them from `lmpnet run` itself, into RESULTS_figures/."""
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -180,6 +193,12 @@ def build_parser() -> argparse.ArgumentParser:
         "quick start:  lmpnet run quick && lmpnet plot quick.h5",
         formatter_class=_Formatter,
     )
+    import lmpnet
+
+    parser.add_argument("--version", action="version", version=f"lmpnet {lmpnet.__version__}")
+    parser.add_argument("--verbose", "-v", action="count", default=0,
+                        help="log what lmpnet does to stderr as it happens (the LAMMPS engine's "
+                        "recovery attempts, store repairs); -vv adds every relaxation")  # fmt: skip
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
 
     def command(name, help_, description, epilog=None):
@@ -257,11 +276,29 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _logging(verbose: int) -> None:
+    """``-v``: the ``lmpnet`` loggers at INFO to stderr; ``-vv``: DEBUG. Off by default."""
+    import logging
+
+    if not verbose:
+        return
+    logger = logging.getLogger("lmpnet")
+    logger.setLevel(logging.INFO if verbose == 1 else logging.DEBUG)
+    if not any(getattr(h, "_lmpnet_cli", False) for h in logger.handlers):
+        handler = logging.StreamHandler(sys.stderr)
+        handler.setFormatter(logging.Formatter("%(asctime)s %(name)s %(levelname)s: %(message)s",
+                                               "%H:%M:%S"))  # fmt: skip
+        handler._lmpnet_cli = True
+        logger.addHandler(handler)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line ``argv`` (default ``sys.argv[1:]``); return the exit status."""
     parser = build_parser()
     args = parser.parse_args(argv)
     from lmpnet.errors import ParameterError
+
+    _logging(args.verbose)
 
     try:
         return args.run(args)

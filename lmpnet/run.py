@@ -65,7 +65,10 @@ from lmpnet.records import mapping_to_record, summary_to_mapping
 from lmpnet.scene import Plan, Scene, load_scene, plan, run_realization
 from lmpnet.store import Store, realization_key
 
-__all__ = ["RunReport", "draw_figures", "read_results", "run_scene", "summarize", "write_decks"]
+__all__ = [
+    "FIGURES", "RunReport", "deck_protocol", "draw_figures", "read_results", "run_scene",
+    "summarize", "write_decks",
+]  # fmt: skip
 
 _plan_of = plan  # summarize's argument is called plan
 
@@ -182,11 +185,14 @@ class RunReport:
         summary: :func:`summarize`'s result over every realization in the store, or None (no
             realization succeeded, or the summary failed: ``summary_error``).
         summary_error: why the ensemble stages failed, else None.
+        repaired: the store's unreadable files this run moved aside (:meth:`Store.repair`),
+            one line each: the file, why, where it went; their realizations were recomputed.
+        figures: the PNG files drawn (scenes that measure ``figures``; :func:`draw_figures`).
     """
 
     path: Path
     scene: str | None
-    seeds: tuple[int, ...]
+    seeds: Sequence[int]
     computed: tuple[str, ...]
     skipped: tuple[str, ...]
     failed: Mapping[str, str]
@@ -195,6 +201,8 @@ class RunReport:
     runner: str
     summary: Mapping[str, Any] | None = field(default=None, repr=False)
     summary_error: str | None = None
+    repaired: tuple[str, ...] = ()
+    figures: tuple[Path, ...] = ()
 
     def __post_init__(self) -> None:
         for name in ("failed", "timings", "stage_timings"):
@@ -217,6 +225,9 @@ class RunReport:
             f"skipped   {len(self.skipped)} (already in the store)",
             f"failed    {len(self.failed)}",
         ]
+        if self.repaired:
+            lines.append(f"repaired  {len(self.repaired)} unreadable file(s) moved aside:")
+            lines += [f"  {note}" for note in self.repaired]
         lines += [f"  {key}: {message.splitlines()[0]}" for key, message in self.failed.items()]
         if self.timings:
             seconds = np.array(list(self.timings.values()))
@@ -230,6 +241,9 @@ class RunReport:
         elif self.summary is not None:
             lines.append(f"summary   {', '.join(self.summary['stages_run']) or '-'} (in /summary)")
             lines += _summary_lines(self.summary)
+        if self.figures:
+            lines.append(f"figures   {len(self.figures)} PNG(s) in {self.figures[0].parent}: "
+                         f"{' '.join(p.name for p in self.figures)}")  # fmt: skip
         return "\n".join(lines)
 
 
@@ -428,6 +442,18 @@ def _check_processes(processes) -> int:
     return processes
 
 
+def _check_budget(scene: Scene, plan_: Plan, store_path, processes: int) -> None:
+    """Refuse a run past this machine's memory (a realization per worker) or the store's disk."""
+    from lmpnet.budget import check_disk
+    from lmpnet.scene import _check_memory
+
+    _check_memory(scene, processes=min(processes, scene.network.realizations))
+    nodes, edges = scene.size()
+    what = f"network.realizations = {scene.network.realizations}"
+    check_disk(what, store_path, scene.network.realizations, nodes, edges,
+               len(plan_.realization_stages))  # fmt: skip
+
+
 def read_results(store: Store, keys: Sequence[str] | None = None) -> list[dict[str, Any]]:
     """The realizations of ``store`` as :func:`~lmpnet.scene.run_realization` dicts, by key.
 
@@ -449,8 +475,10 @@ def run_scene(
     scheduler=None,
     progress: bool = True,
     resume: bool = True,
+    figures_folder: str | os.PathLike | None = None,
 ) -> RunReport:
-    """Run every realization of ``scene`` into the store at ``store_path``, then its summary.
+    """Run every realization of ``scene`` into the store at ``store_path``, then its summary
+    (and, when the scene measures ``figures``, its PNGs: :func:`draw_figures`).
 
     Args:
         scene: the scene (:func:`lmpnet.scene.load_scene`).
@@ -463,6 +491,8 @@ def run_scene(
         progress: show a progress bar (stderr).
         resume: skip the realizations already in the store (default). ``False`` computes
             every realization again, each replacing its stored one when it is committed.
+        figures_folder: where a scene that measures ``figures`` gets its PNGs (default:
+            ``RESULTS_figures/`` beside the store, as ``lmpnet plot``).
 
     Returns:
         A :class:`RunReport`; its ``failed`` realizations are in the store as failures.
@@ -483,7 +513,13 @@ def run_scene(
         )
     t0 = time.perf_counter()
     processes = _check_processes(processes)
+    if Path(store_path).is_dir():
+        raise ParameterError(
+            f"store_path = {str(store_path)!r} is a directory; expected the store's run file, "
+            f"e.g. {str(Path(store_path) / ((scene.name or 'scene') + '.h5'))!r}"
+        )
     plan_ = plan(scene)
+    _check_budget(scene, plan_, store_path, processes)  # before a store or a key is made
     text = scene.source or scene.to_toml()
     provenance = _provenance(scene, plan_)
     store = Store.create(store_path, text, provenance, exist_ok=True)
@@ -494,6 +530,7 @@ def run_scene(
                          f"{stored['path']} (sha256 {stored['sha256'][:12]}...), now "
                          f"{now['path']} (sha256 {now['sha256'][:12]}...): resuming would mix "
                          "networks (use another store)")  # fmt: skip
+    store.repair()  # an unreadable part is moved aside, and computed again below
     keys = {seed: realization_key(seed) for seed in scene.seeds}
     done = store.done() if resume else set()
     skipped = tuple(keys[s] for s in scene.seeds if keys[s] in done)
@@ -545,8 +582,17 @@ def run_scene(
     t2 = time.perf_counter()
     store.consolidate()
     t3 = time.perf_counter()
+    figures: tuple[Path, ...] = ()
+    if "figures" in plan_.stages and summary is not None:
+        folder = figures_folder or store.path.with_name(f"{store.path.stem}_figures")
+        try:
+            figures = tuple(draw_figures(store, folder))
+        except Exception as error:
+            summary_error = f"figures: {type(error).__name__}: {error}"
+    t4 = time.perf_counter()
     order = [keys[s] for s in scene.seeds]
-    steps = {"realizations": t1 - t0, "summary": t2 - t1, "consolidate": t3 - t2, "total": t3 - t0}
+    steps = {"realizations": t1 - t0, "summary": t2 - t1, "consolidate": t3 - t2,
+             "figures": t4 - t3, "total": t4 - t0}  # fmt: skip
     return RunReport(
         path=store.path,
         scene=scene.name,
@@ -559,28 +605,109 @@ def run_scene(
         runner=_runner(scheduler, processes),
         summary=summary,
         summary_error=summary_error,
+        repaired=tuple(store.repaired),
+        figures=figures,
     )
 
 
 # -- what a person runs or looks at: decks and figures -------------------------------------------
 
 
+def deck_protocol(scene: Scene) -> tuple[tuple[tuple[str, float, bool], ...], list[str]]:
+    """What a scene's deck (:func:`write_decks`) holds of the scene's protocol, and what not.
+
+    Returns:
+        ``(shears, notes)``: the sheared relaxations the deck appends after its relaxation
+        (``(label, gamma, from_relaxed)``, see :func:`~lmpnet.engines.lammps.write_relax_deck`:
+        ``shear_plus``/``shear_minus`` of the modulus, ``strain_001``... of the stress-strain
+        curve, by continuation), and one line per stage of the plan saying whether the deck
+        runs it, and if not, what does.
+    """
+    plan_ = plan(scene)
+    stages = plan_.stages
+    shears: list[tuple[str, float, bool]] = []
+    notes: list[str] = []
+    periodic = scene.network.params.get("periodic", False)
+    if "relax" in stages:
+        notes.append("in the deck: relax (relax.lmp's minimize, the engine's first attempt: "
+                     "the same maxeval, options and start); dumps relax.atoms, relax.bonds")
+    else:
+        notes.append("in the deck: no minimize, as in the scene (its measurements need no "
+                     "relaxation): the deck evaluates the initial network (run 0) and dumps it")
+    sheared = [s for s in ("shear_modulus", "stress_strain") if s in stages]
+    if sheared and periodic:
+        notes.append(f"NOT in the deck: {', '.join(sheared)} (a periodic cell is sheared by "
+                     "tilting it, which these decks do not do): run it with lmpnet run")
+    elif sheared:
+        if "shear_modulus" in stages:
+            g = scene.shear.gamma
+            shears += [("shear_plus", g, True), ("shear_minus", -g, True)]
+            notes.append(f"in the deck: shear_modulus: shear_plus, shear_minus (gamma = +-{g!r}"
+                         " from the relaxed state, each relaxed); dumps shear_plus.atoms/.bonds,"
+                         " shear_minus.atoms/.bonds; mu = (sigma_xy(+) - sigma_xy(-)) / 2 gamma "
+                         "from the bond dumps (lmpnet.shear.stress)")
+        if "stress_strain" in stages:
+            current = 0.0
+            for n, gamma in enumerate(scene.shear.gammas, 1):
+                delta = gamma - current  # as lmpnet.shear.stress_strain computes it
+                shears.append((f"strain_{n:03d}", delta, n == 1))
+                current = current + delta
+            notes.append(f"in the deck: stress_strain: strain_001..strain_"
+                         f"{len(scene.shear.gammas):03d} (each from the one before); dumps "
+                         "strain_NNN.atoms/.bonds")
+    if scene.engine.start == "harmonic" and "relax" in stages:
+        notes.append("differs: engine.start = 'harmonic' (the engine starts each relaxation "
+                     "from the exact harmonic solution); the deck starts from the positions")
+    if scene.engine.name != "lammps":
+        notes.append(f"differs: the scene's engine is {scene.engine.name!r}; the deck is LAMMPS "
+                     "with the default LammpsOptions")
+    opts = scene.engine.lammps
+    if shears and opts is not None and opts.style_for(scene.law.name) == "table":
+        notes.append("differs: bond_style table: the shears use the relaxation's tables, the "
+                     "engine tabulates each sheared start's range (agreement to the tables' "
+                     "accuracy, not bit for bit)")
+    if "failure" in stages:
+        notes.append("NOT in the deck: failure (breaking springs between relaxations is "
+                     "lmpnet's loop, lmpnet.failure.load_to_failure): run it with lmpnet run")
+    if "rigidity" in stages:
+        notes.append("NOT in the deck: rigidity (the pebble game and the linear modulus are "
+                     "numpy/scipy, lmpnet.rigidity), no LAMMPS")
+    measures = [s for s in ("lengths", "stretches", "pores", "degrees", "statistics")
+                if s in stages]  # fmt: skip
+    if measures:
+        notes.append(f"NOT in the deck: {', '.join(measures)} (measured by lmpnet.analysis from "
+                     "the dumps: lmpnet.analysis.read_lammps('network.data', 'relax.atoms'))")
+    ensemble = list(plan_.ensemble_stages)
+    if ensemble:
+        notes.append(f"NOT in the deck: the ensemble stages {', '.join(ensemble)} (lmpnet run, "
+                     "over every realization)")
+    notes.append("as run by lmpnet: bit for bit on one rank when LAMMPS converges at its first "
+                 "attempt; the engine's recovery attempts after a stalled minimization are not "
+                 "in the deck")
+    return tuple(shears), notes
+
+
 def write_decks(
     scene: Scene, folder: str | os.PathLike, seeds: Sequence[int] | None = None
 ) -> list[Path]:
-    """Write the LAMMPS input of each realization's relaxation, to run by hand.
+    """Write the LAMMPS input of each realization's protocol, to run by hand.
 
     For each seed, ``folder/seed_XXXXX/`` gets ``network.data``, ``springs.table`` (table bond
     styles only) and ``relax.lmp``, written by
-    :func:`lmpnet.engines.lammps.write_relax_deck` exactly as the LAMMPS engine writes them, so
+    :func:`lmpnet.engines.lammps.write_relax_deck` as the LAMMPS engine writes them, so
     ``lmp -in relax.lmp`` (or ``mpiexec -n P lmp -in relax.lmp``) run in that folder relaxes the
-    realization as :func:`run_scene` does (bit for bit on one rank, when LAMMPS converges at its
-    first attempt: the engine's recovery attempts from a stalled minimization are not in the
-    deck) and writes the dumps
-    ``relax.atoms`` (``id type x y fx fy``) and ``relax.bonds`` (per bond: atom IDs, length,
-    ``dx dy``, force, ``fx fy``, energy), which :func:`lmpnet.analysis.read_lammps` reads with
-    MDAnalysis. ``folder/scene.toml`` keeps the scene. A scene of the reference engine gets the
-    default :class:`~lmpnet.engines.lammps.LammpsOptions`.
+    realization as :func:`run_scene` does, with the engine's first attempt's options (its
+    ``maxeval`` is capped at ``attempt_maxeval``), and then, for a scene that measures the
+    modulus or a stress-strain curve, shears and relaxes it as :func:`run_scene` does
+    (:func:`deck_protocol`). It is bit for bit :func:`run_scene`'s on one rank when LAMMPS
+    converges at its first attempt (the engine's recovery attempts after a stalled
+    minimization are not in the deck). It writes the dumps ``relax.atoms``
+    (``id type x y z fx fy``) and ``relax.bonds`` (per bond: atom IDs, length, ``dx dy``,
+    force, ``fx fy``, energy), and ``shear_plus``, ``shear_minus``, ``strain_001``...
+    ``.atoms``/``.bonds`` for the shears, which :func:`lmpnet.analysis.read_lammps` and
+    MDAnalysis read. ``folder/scene.toml`` keeps the scene and ``folder/PROTOCOL.txt`` says,
+    stage by stage, what the decks run and what they leave out. A scene of the reference
+    engine gets the default :class:`~lmpnet.engines.lammps.LammpsOptions`.
 
     Args:
         scene: the scene.
@@ -594,25 +721,28 @@ def write_decks(
         ParameterError: a seed whose network cannot be built (an unreachable deletion
             fraction), or that a table bond style refuses (``NetworkError``, a ``ValueError``).
     """
-    from dataclasses import fields, replace
+    from dataclasses import replace
 
     from lmpnet.engines.lammps import LammpsOptions, write_relax_deck
+    from lmpnet.engines.lammps.engine import first_attempt
     from lmpnet.scene import build_network
     from lmpnet.springs import Springs
 
-    options = scene.engine.lammps or LammpsOptions()
-    if "per_bond" in {f.name for f in fields(LammpsOptions)}:
-        options = replace(options, per_bond=True)  # a deck run by hand writes every dump
+    # The engine's first attempt (maxeval capped at attempt_maxeval); every dump written.
+    options = first_attempt(replace(scene.engine.lammps or LammpsOptions(), per_bond=True))
+    shears, notes = deck_protocol(scene)
+    relaxes = "relax" in plan(scene).stages
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     (folder / "scene.toml").write_text(scene.source or scene.to_toml())
+    (folder / "PROTOCOL.txt").write_text("".join(f"{line}\n" for line in notes))
     written = []
     for seed in scene.seeds if seeds is None else seeds:
         network = build_network(scene, seed)
         springs = Springs.of(network, scene.law.name)
         target = folder / realization_key(seed)
         write_relax_deck(target, network, springs, network.start_positions, scene.engine.ftol,
-                         options)
+                         options, minimize=relaxes, shears=shears)  # fmt: skip
         written.append(target)
     return written
 
@@ -627,20 +757,37 @@ def _sample(results, measure: str, sample: str):
     return None
 
 
-def draw_figures(store: Store | str | os.PathLike, folder: str | os.PathLike) -> list[Path]:
-    """Draw the figures of a store's realizations as PNG files (:mod:`lmpnet.plot`).
+FIGURES: Mapping[str, tuple[str, ...]] = MappingProxyType({
+    "lengths": ("lengths.png", "qq_lengths.png"),
+    "stretches": ("stretches.png",),
+    "pores": ("pores.png", "qq_pores.png"),
+    "degrees": ("degrees.png",),
+    "statistics": ("lengths.png", "degrees.png"),  # its mean length and degree, as distributions
+    "modulus": ("modulus.png",),
+    "stress_strain": ("stress_strain.png",),
+    "failure": ("failure.png",),
+})  # fmt: skip
+"""The figures of each measurement (``measure.quantities``) that has any; ``network.png`` (the
+first realization) is drawn for every store. ``rigidity`` has none (its numbers are in the
+summary); a QQ figure is left out when its sample is constant (nothing to rank)."""
 
-    What the store holds decides what is drawn, each from the stored arrays only:
+
+def draw_figures(store: Store | str | os.PathLike, folder: str | os.PathLike) -> list[Path]:
+    """Draw the figures of what a store's scene measured, as PNG files (:mod:`lmpnet.plot`).
+
+    The scene's ``measure.quantities`` decide what is drawn (:data:`FIGURES`), each from the
+    stored arrays only; nothing the scene did not measure is drawn:
 
     - ``network.png``: the first realization, relaxed, edges coloured by stretch ``l1 / l0``
-      (the initial network if nothing was relaxed);
-    - ``lengths.png``, ``stretches.png``: pooled histograms of the bond lengths (relaxed, and
-      initial) and of the stretches, computed from the stored positions;
-    - ``qq_lengths.png``: the pooled relaxed lengths against the four laws, the best marked;
-    - ``pores.png``, ``qq_pores.png``: pore areas, if measured;
-    - ``degrees.png``: node degrees (from the stored networks);
-    - ``modulus.png``: ``mu / mu0`` per realization, if measured; ``stress_strain.png``: the
-      curves, if measured; ``failure.png``: the loadings to failure, if measured.
+      (the initial network if nothing was relaxed); always;
+    - ``lengths.png`` (``lengths``, ``statistics``), ``stretches.png`` (``stretches``): pooled
+      histograms of the bond lengths (relaxed, and initial) and of the stretches, computed from
+      the stored positions; ``qq_lengths.png`` (``lengths``): the pooled relaxed lengths
+      against the four laws, the best marked;
+    - ``pores.png``, ``qq_pores.png``: pore areas (``pores``);
+    - ``degrees.png``: node degrees (``degrees``, ``statistics``);
+    - ``modulus.png``: ``mu / mu0`` per realization (``modulus``); ``stress_strain.png``: the
+      curves (``stress_strain``); ``failure.png``: the loadings to failure (``failure``).
 
     Args:
         store: a :class:`~lmpnet.store.Store` or its path.
@@ -678,6 +825,8 @@ def draw_figures(store: Store | str | os.PathLike, folder: str | os.PathLike) ->
         ax.set_title(title_, fontsize="medium")
         return fig, ax
 
+    measured = set(_scene_of(store.scene_text).measure.quantities)
+    wanted = {name for m in measured for name in FIGURES.get(m, ())}
     networks = [stage_network(r["generate"]) for r in results]
     relaxed = all("relax" in r for r in results)
     positions = [r["relax"]["positions"] for r in results] if relaxed else None
@@ -698,15 +847,16 @@ def draw_figures(store: Store | str | os.PathLike, folder: str | os.PathLike) ->
         pairs = list(zip(networks, positions, strict=True))
         lengths = {"relaxed": np.concatenate([analysis.bond_lengths(n, x) for n, x in pairs]),
                    "initial": initial}  # fmt: skip
-    fig, ax = axes()
-    plot.histogram(ax, lengths, xlabel="bond length / l_tri")
-    save(fig, "lengths.png")
-    if relaxed and all(np.all(n.l0 > 0) for n in networks):
+    if "lengths.png" in wanted:
+        fig, ax = axes()
+        plot.histogram(ax, lengths, xlabel="bond length / l_tri")
+        save(fig, "lengths.png")
+    if "stretches.png" in wanted and relaxed and all(np.all(n.l0 > 0) for n in networks):
         fig, ax = axes()
         plot.histogram(ax, np.concatenate([analysis.stretches(n, x) for n, x in pairs]),
                        xlabel="stretch l1 / l0")  # fmt: skip
         save(fig, "stretches.png")
-    if relaxed and _rankable(lengths["relaxed"]):
+    if "qq_lengths.png" in wanted and relaxed and _rankable(lengths["relaxed"]):
         fig, ax = axes(size=(6.4, 6.4))
         plot.law_panel(ax, lengths["relaxed"], unit=" / l_tri", title=title + ": relaxed lengths")
         save(fig, "qq_lengths.png")
@@ -723,9 +873,10 @@ def draw_figures(store: Store | str | os.PathLike, folder: str | os.PathLike) ->
                            title=title + ": relaxed pore areas")  # fmt: skip
             save(fig, "qq_pores.png")
 
-    fig, ax = axes()
-    plot.degree_distribution(ax, np.concatenate([analysis.degrees(n) for n in networks]))
-    save(fig, "degrees.png")
+    if "degrees.png" in wanted:
+        fig, ax = axes()
+        plot.degree_distribution(ax, np.concatenate([analysis.degrees(n) for n in networks]))
+        save(fig, "degrees.png")
 
     if "shear_modulus" in results[0]:
         seeds = [r["seed"] for r in results]

@@ -111,13 +111,15 @@ def test_a_bad_scene_is_a_usage_error(tmp_path, capsys):
 
 
 def test_deck_writes_one_folder_per_seed(decks, tmp_path, capsys):
-    assert sorted(p.name for p in decks.iterdir()) == ["scene.toml", "seed_00000", "seed_00001"]
+    assert sorted(p.name for p in decks.iterdir()) == ["PROTOCOL.txt", "scene.toml", "seed_00000",
+                                                       "seed_00001"]
     for name in ("seed_00000", "seed_00001"):
         assert {p.name for p in (decks / name).iterdir()} == {"network.data", "relax.lmp"}
     assert load_scene(decks / "scene.toml") == load_scene("quick")
     assert main(["deck", "quick", "-o", str(tmp_path), "--seed", "1"]) == 0
     out = capsys.readouterr().out
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["scene.toml", "seed_00001"]
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert names == ["PROTOCOL.txt", "scene.toml", "seed_00001"]
     assert "lmp -in relax.lmp" in out and "mpiexec -n 2 lmp -in relax.lmp" in out
 
 
@@ -153,9 +155,9 @@ def test_plot_draws_the_figures_of_the_store(quick, tmp_path, capsys):
     path, _ = quick
     assert main(["plot", str(path), "-o", str(tmp_path / "figures")]) == 0
     printed = capsys.readouterr().out.split()
-    # No qq_lengths.png: class I held at its lattice sites relaxes to the regular lattice, and
-    # a constant sample has no law to draw (the summary says "not ranked").
-    names = {"network.png", "lengths.png", "stretches.png", "degrees.png"}
+    # quick measures statistics only: its mean length and degree as distributions (issue 16:
+    # nothing the scene did not measure, so no stretches.png and no qq_lengths.png).
+    names = {"network.png", "lengths.png", "degrees.png"}
     assert {os.path.basename(p) for p in printed} == names
     for name in names:
         data = (tmp_path / "figures" / name).read_bytes()

@@ -37,6 +37,7 @@ from lmpnet.errors import ParameterError
 from lmpnet.generate.steps import (
     after_class_one,
     check_choice,
+    check_dl,
     check_flag,
     check_parameter,
     check_seed,
@@ -147,7 +148,7 @@ def length_disorder(
     the perturbation put it (``"perturbed"``); see the module docstring.
     """
     seed = check_seed(seed)
-    check_parameter("dl", dl, lo=0.0)
+    check_dl(dl)
     check_choice("boundary_at", boundary_at)
     params = {"nx": nx, "ny": ny, "dl": float(dl), "boundary_at": boundary_at}
     if check_flag("periodic", periodic):

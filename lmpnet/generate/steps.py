@@ -23,8 +23,10 @@ from lmpnet.network import Network
 __all__ = [
     "BOUNDARY_AT",
     "CHOICES",
+    "MAX_DL",
     "after_class_one",
     "check_choice",
+    "check_dl",
     "check_flag",
     "check_parameter",
     "check_seed",
@@ -55,6 +57,26 @@ def check_parameter(name: str, value, lo=None, hi=None, integer=False, lo_open=F
     if hi is not None and value > hi:
         raise ParameterError(f"{name} = {value!r}; expected <= {hi}")
     return value
+
+
+MAX_DL = 0.5
+"""The largest node perturbation ``dl`` of the lattice classes (2D and 3D), in ``l_tri``: half
+the spacing. Interior nodes lie at least ``sqrt(3)/2`` (2D; ``1/sqrt(2)`` in 3D) from the cell's
+sides, so with ``dl <= 0.5`` every interior node stays inside the cell whose area the stress
+divides by; the paper's sweeps go up to 0.5 (figure 6)."""
+
+
+def check_dl(dl):
+    """``dl`` if it is a number in ``[0, MAX_DL]``, else a ParameterError that says why."""
+    check_parameter("dl", dl, lo=0.0)
+    if dl > MAX_DL:
+        raise ParameterError(
+            f"dl = {dl!r}; expected <= {MAX_DL} (half the lattice spacing l_tri: a node moved "
+            "further can leave the cell, and the stress, over the cell's area, means nothing; "
+            "the paper's sweeps go up to 0.5)"
+        )
+    return dl
+
 
 
 def check_choice(name: str, value):

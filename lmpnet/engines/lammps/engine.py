@@ -52,6 +52,7 @@ in the subfolder ``attempt-n``; each folder runs unchanged with ``lmp -in relax.
 from __future__ import annotations
 
 import dataclasses
+import logging
 import shutil
 import tempfile
 import time
@@ -61,6 +62,7 @@ from pathlib import Path
 import numpy as np
 
 import lmpnet
+from lmpnet.budget import table_points_check
 from lmpnet.engines.lammps import parallel
 from lmpnet.engines.lammps.datafile import bond_types, check_closest_images, write_data
 from lmpnet.engines.lammps.deck import Deck
@@ -80,11 +82,16 @@ __all__ = [
     "MIN_STYLES",
     "LammpsOptions",
     "evaluate",
+    "first_attempt",
     "relax",
     "run_deck",
     "stable_timestep",
     "write_relax_deck",
 ]
+
+logger = logging.getLogger(__name__)
+"""Recovery attempts are logged as they start (INFO) and every attempt's outcome (DEBUG):
+``lmpnet -v`` / ``-vv``, or ``logging.basicConfig(level=logging.INFO)`` in a script."""
 
 MIN_STYLES = ("cg", "hftn", "sd", "fire", "quickmin")
 LINE_SEARCHES = ("quadratic", "backtrack", "forcezero")
@@ -122,7 +129,8 @@ class LammpsOptions:
         timestep: time step of the damped-dynamics styles fire and quickmin.
         bond_style: harmonic law: ``harmonic`` (default) or ``table``; quartic law: ``class2``
             (default) or ``table``.
-        table_points: rows per table section (``bond_style table spline N``).
+        table_points: rows per table section (``bond_style table spline N``), at most
+            :data:`lmpnet.budget.MAX_TABLE_POINTS` (100 000: more buys no accuracy).
         table_max: table end ``r_max``; default :func:`~lmpnet.engines.lammps.tables.table_range`.
         stiffness_bins: bin the per-bond stiffness into at most this many types per coefficient.
         workdir: folder for the files and the log; default a temporary folder, removed after a
@@ -165,6 +173,7 @@ class LammpsOptions:
         _integer("maxiter", self.maxiter, lo=1)
         _integer("maxeval", self.maxeval, lo=1)
         _integer("table_points", self.table_points, lo=2)
+        table_points_check(self.table_points)
         if self.table_max is not None:
             _number("table_max", self.table_max, lo=0.0, lo_open=True)
         if self.stiffness_bins is not None:
@@ -230,15 +239,27 @@ def write_relax_deck(
     ftol: float,
     options: LammpsOptions,
     minimize: bool = True,
+    shears: tuple[tuple[str, float, bool], ...] = (),
 ) -> dict:
     """Write data file, tables and ``relax.lmp`` into ``folder``; return what was written.
 
     With ``minimize=False`` the deck only evaluates energy and forces at ``start`` (``run 0``).
 
+    ``shears`` (a scene's deck, :func:`lmpnet.run.write_decks`; the engine never passes any)
+    appends, after the relaxation, one sheared relaxation per ``(label, gamma, from_relaxed)``:
+    every node moved by ``x += gamma (y - y_c)`` (:func:`lmpnet.relaxation.sheared_positions`)
+    from the relaxed state (``from_relaxed``) or from the state before it, then minimized with
+    the same options, and dumped to ``LABEL.atoms`` and ``LABEL.bonds``: the shears of
+    :func:`lmpnet.shear.shear_modulus` and the continuation of
+    :func:`lmpnet.shear.stress_strain`, in memory instead of a fresh data file each.
+
     The returned dict has ``deck`` (path), ``types`` (the :class:`BondTypes`), ``style``,
     ``table_max`` and ``table_error`` (per-bond energy error bound, tables only).
     """
     folder = Path(folder)
+    if any(c in str(folder) for c in '"\n\r'):  # spaces are fine: the deck quotes its paths
+        raise ParameterError(f"workdir = {str(folder)!r}: LAMMPS cannot read a path with a "
+                             "double quote or a line break in it; use another folder")  # fmt: skip
     if (springs.bending is None) != (network.n_angles == 0):
         raise ParameterError(
             f"the network has {network.n_angles} angle(s) but the springs carry "
@@ -316,12 +337,39 @@ def write_relax_deck(
         )  # fmt: skip
     if timed:
         deck.add("timeout", label="lifted", seconds="off")
-    if options.per_bond:
-        deck.add("bond_computes", label="relax", vectors=axes("d"), forces=axes("f"))
-    coordinates = ("xu", "yu") if network.periodic else axes("")
-    deck.add("output", label="relax", coordinates=coordinates, forces=axes("f"))
-    if options.per_bond:
-        deck.add("bond_dump", label="relax")
+    # Always x y z (xu yu zu): MDAnalysis's LAMMPSDUMP reader needs z, also in 2D (z = 0).
+    coordinates = ("xu", "yu", "zu") if network.periodic else ("x", "y", "z")
+
+    def output(label: str) -> None:
+        if options.per_bond:
+            deck.add("bond_computes", label=label, vectors=axes("d"), forces=axes("f"))
+        deck.add("output", label=label, coordinates=coordinates, forces=axes("f"))
+        if options.per_bond:
+            deck.add("bond_dump", label=label)
+
+    output("relax")
+    if shears:
+        if network.periodic or not minimize:
+            raise ParameterError("shears in a deck: for a relaxed network held at its boundary")
+        y_c = 0.5 * (network.cell[1] + network.cell[dim + 1])
+        deck.add("store_relaxed", coordinates=axes(""))
+    for label, gamma, from_relaxed in shears:
+        x, y = ("f_relaxed[1]", "f_relaxed[2]") if from_relaxed else ("x", "y")
+        deck.add("shear", label=label, gamma=float(gamma), y_c=float(y_c), x=x, y=y,
+                 origin="relaxed" if from_relaxed else "previous")  # fmt: skip
+        if from_relaxed:
+            for i, axis in enumerate("yz"[: dim - 1], 2):
+                deck.add("restore", label=label, axis=axis, source=f"f_relaxed[{i}]")
+        if timed:
+            deck.add("timeout", label=label, seconds=float(options.timeout))
+        deck.add(
+            "minimize", label=label, min_style=options.min_style, dmax=options.dmax,
+            line=options.line, etol=float(options.etol), ftol=float(ftol),
+            maxiter=options.maxiter, maxeval=options.maxeval,
+        )  # fmt: skip
+        if timed:
+            deck.add("timeout", label="lifted", seconds="off")
+        output(label)
     (folder / DECK_FILE).write_text(deck.text)
     written["deck"] = folder / DECK_FILE
     return written
@@ -480,6 +528,15 @@ def _damped_hint(error: LammpsError, opts, springs, network, start) -> LammpsErr
     )
 
 
+def first_attempt(opts: LammpsOptions) -> LammpsOptions:
+    """The options of :func:`relax`'s first LAMMPS run: with ``recover`` its ``maxeval`` is
+    capped at ``attempt_maxeval`` (and fire's and quickmin's ``maxiter`` at that cap), as a
+    deck written to reproduce it must be (:func:`lmpnet.run.write_decks`)."""
+    cap = min(opts.maxeval, opts.attempt_maxeval) if opts.recover else opts.maxeval
+    maxiter = min(opts.maxiter, cap) if opts.min_style in DAMPED else opts.maxiter
+    return dataclasses.replace(opts, maxeval=cap, maxiter=maxiter)
+
+
 def _next_style(attempts: list[dict], style: str, stop: str, progress: float) -> tuple:
     """The min_style of the next attempt and why, or (None, reason) to stop."""
     if progress >= PROGRESS:
@@ -536,6 +593,10 @@ def relax(network: Network, springs: Springs, start: np.ndarray, *, ftol: float,
         )
         if n > 1 and style in DAMPED:
             run_opts = dataclasses.replace(run_opts, timestep=stable_timestep(judged, network, x))
+        if n > 1:
+            logger.info("LAMMPS recovery attempt %d (%d nodes): %s, line %s, %s; from |F|_2 = "
+                        "%.3g (ftol %.3g), maxeval %d", n, network.n_nodes, style, line, why,
+                        best["force_norm"], ftol, cap)  # fmt: skip
         try:
             out = _attempt(sub, network, springs, x, ftol, run_opts)
         except LammpsError as error:
@@ -543,6 +604,7 @@ def relax(network: Network, springs: Springs, start: np.ndarray, *, ftol: float,
                 raise _damped_hint(error, opts, springs, network, x) from error
             message = str(error).split("\n(LAMMPS log kept at", 1)[0].splitlines()[0]
             attempts.append(_record(n, run_opts, why, 0, 0, f"LAMMPS error: {message}", None))
+            logger.warning("LAMMPS recovery attempt %d failed: %s", n, message)
             logs.append(parallel.on_root(_read_if_there, sub / LOG_FILE))
             note = "a recovery attempt failed"
             break
@@ -566,6 +628,9 @@ def relax(network: Network, springs: Springs, start: np.ndarray, *, ftol: float,
                     force_norm, folder=None if own_folder else str(sub))
         )  # fmt: skip
         out["force_norm"] = force_norm
+        logger.debug("LAMMPS attempt %d: %s, %d iterations, %d evaluations, |F|_2 = %.3g "
+                     "(ftol %.3g): %s", n, style, stats.iterations, stats.evaluations,
+                     force_norm, ftol, stats.stop_reason)  # fmt: skip
         if best is None or force_norm < best["force_norm"]:
             best = out
         if force_norm <= ftol or not opts.recover:
