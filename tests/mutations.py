@@ -12,7 +12,7 @@ Run from the repository root (not collected by pytest: its name is not ``test_*.
     .venv/bin/python tests/mutations.py --list     # the list only
     .venv/bin/python tests/mutations.py error_bound ranking   # names containing these words
 
-How: the repository (lmpnet/, templates/, tests/, examples/, pyproject.toml) is copied to a
+How: the repository (lmpnet/, tests/, examples/, pyproject.toml) is copied to a
 temporary folder, and the copy is put first on ``PYTHONPATH`` so that it, not the editable
 install, is imported (checked before anything runs). The named tests are run once unmutated
 (they must pass: otherwise a "kill" would mean nothing), then each mutation is applied to the
@@ -37,7 +37,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-COPIED = ("lmpnet", "templates", "tests", "examples", "pyproject.toml")
+COPIED = ("lmpnet", "tests", "examples", "pyproject.toml")
 TIMEOUT = 900  # seconds per pytest run; a mutant that hangs counts as killed ("timeout")
 
 

@@ -180,8 +180,8 @@ def test_timestep_only_for_damped_dynamics(small, tmp_path, min_style, timestep)
 
 
 def test_templates_are_found_from_a_source_checkout(tmp_path):
-    # `python -c` in the repository root imports the source tree, where lmpnet.templates is
-    # not a package (the wheel maps templates/ onto it): the repository's folder is used.
+    # `python -c` in the repository root imports the source tree: its templates, beside the
+    # deck renderer, are used (not those of another checkout an editable install points to).
     import subprocess
     import sys
     from pathlib import Path
@@ -196,7 +196,7 @@ def test_templates_are_found_from_a_source_checkout(tmp_path):
     )
     lines = done.stdout.splitlines()
     assert lines[0].startswith(str(root))  # the source tree was imported
-    assert Path(lines[1]).name == "templates"
+    assert Path(lines[1]) == root / "lmpnet" / "engines" / "lammps" / "templates"
 
 
 def test_angle_commands_only_with_angles(tmp_path):

@@ -1,4 +1,4 @@
-"""LAMMPS input decks rendered from ``templates/`` (shipped as the package ``lmpnet.templates``).
+"""LAMMPS input decks rendered from the ``templates/`` beside this module (package data).
 
 A deck is a sequence of blocks, each one template file whose ``@name`` placeholders are filled
 with typed values only: numbers (written to round-trip exactly), names from fixed lists, and
@@ -10,10 +10,8 @@ variable (the folder of the data file, ``.`` by default) is left for LAMMPS to e
 
 from __future__ import annotations
 
-import functools
 import re
 import string
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -59,21 +57,10 @@ def _format(name: str, value) -> str:
     )
 
 
-@functools.cache
-def template_folder():
-    """Where the templates are: the installed package ``lmpnet.templates``, or, when lmpnet is
-    imported from a source checkout (the repository on ``sys.path``, e.g. ``python -c`` in its
-    root), the repository's own ``templates/`` folder, which the wheel ships as that package."""
-    # The checkout that lmpnet itself is imported from comes first: an editable install maps
-    # lmpnet.templates to *its* checkout, which is another one when a second worktree is put
-    # first on sys.path (that worktree's Python would then run the other's templates).
-    checkout = Path(__file__).resolve().parents[3]
-    if (checkout / "pyproject.toml").is_file() and (checkout / "templates" / "setup.lmp").is_file():
-        return checkout / "templates"
-    try:
-        return resources.files("lmpnet.templates")
-    except ModuleNotFoundError:
-        return checkout / "templates"
+def template_folder() -> Path:
+    """Where the templates are: ``templates/`` beside this module (shipped in the wheel as
+    package data), whichever checkout or installation lmpnet is imported from."""
+    return Path(__file__).with_name("templates")
 
 
 def render(block: str, **values) -> str:

@@ -1,1 +1,0 @@
-"""The LAMMPS input templates of lmpnet (``*.lmp``), shipped inside the wheel."""
