@@ -19,8 +19,7 @@ from lmpnet.network import Network
 from lmpnet.readers import Boundary, read_network
 from lmpnet.relaxation import Relaxed, relax
 from lmpnet.springs import Springs
-
-__version__ = "0.1.0"
+from lmpnet.version import __version__
 
 # Logging is off unless the application turns it on (``lmpnet -v``, or logging.basicConfig):
 # a library's loggers get a NullHandler, so Python's last-resort handler prints nothing.

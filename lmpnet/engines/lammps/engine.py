@@ -61,7 +61,6 @@ from pathlib import Path
 
 import numpy as np
 
-import lmpnet
 from lmpnet.budget import table_points_check
 from lmpnet.engines.lammps import parallel
 from lmpnet.engines.lammps.datafile import bond_types, check_closest_images, write_data
@@ -77,6 +76,7 @@ from lmpnet.engines.lammps.tables import (
 from lmpnet.errors import LammpsError, NetworkError, ParameterError
 from lmpnet.network import Network
 from lmpnet.springs import LAMMPS_STYLES, Springs, force_floor, interior_force
+from lmpnet.version import __version__
 
 __all__ = [
     "MIN_STYLES",
@@ -281,7 +281,7 @@ def write_relax_deck(
     reach = table_range(lengths)
     written = {"types": types, "style": style, "table_max": None, "table_error": None}
     deck = Deck().add(
-        "setup", version=lmpnet.__version__, kind=network.kind, seed=str(network.seed),
+        "setup", version=__version__, kind=network.kind, seed=str(network.seed),
         dimension=network.dim,
         n_nodes=network.n_nodes, n_edges=network.n_edges, n_types=types.n_types,
         law=springs.law, deck=DECK_FILE,
