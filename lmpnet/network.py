@@ -352,8 +352,10 @@ class Network:
         New ``positions`` or ``edges`` without an explicit ``l0`` recompute ``l0`` from the
         (new) positions, and new ``positions`` or ``angles`` without an explicit ``theta0``
         recompute ``theta0``; ``angles=None`` removes the bending; a new ``boundary`` of a
-        network with ``held_positions`` needs new ``held_positions`` too (one row per held
-        node, they cannot be guessed). Use :meth:`keep_edges` to
+        network with ``held_positions`` holds every node where it starts
+        (:attr:`start_positions`: the nodes held before at their held positions, the newly
+        held ones at their initial positions) unless ``held_positions`` is given. Use
+        :meth:`keep_edges` to
         drop edges with their per-edge values (and the angles that lose an arm).
         """
         if ("positions" in changes or "edges" in changes) and "l0" not in changes:
@@ -362,12 +364,11 @@ class Network:
             changes["theta0"] = None
         if "angles" in changes and changes["angles"] is None:  # no bending: its arrays go too
             changes.update(bending_k=1.0, theta0=None)
-        if "boundary" in changes and "held_positions" not in changes and (
-            self.held_positions is not None
-        ):
-            raise NetworkError("replace(boundary=...) on a network with held_positions: say "
-                               "where the new held nodes are held (held_positions=..., one row "
-                               "per held node; None: where they are)")  # fmt: skip
+        boundary = np.asarray(changes.get("boundary", self.boundary))
+        if "held_positions" not in changes and self.held_positions is not None and (
+            boundary.shape == self.boundary.shape and boundary.dtype == bool
+        ):  # every node held where it starts: its held position, or its initial one if new
+            changes["held_positions"] = self.start_positions[boundary]
         return dataclasses.replace(self, **changes)
 
     def with_bending(

@@ -196,3 +196,13 @@ def test_the_held_faces_of_a_lattice_are_its_first_and_last_rows():
         bottom, top = net.held_faces()
         rows = np.arange(net.n_nodes) // 12
         assert np.array_equal(bottom, rows == 0) and np.array_equal(top, rows == 13), seed
+
+
+def test_a_new_boundary_holds_every_node_where_it_starts():
+    net = lmpnet.make_network("I", seed=0, nx=8, ny=8)
+    moved = net.boundary.copy()
+    moved[[0, 9]] = [False, True]  # release a corner, hold an interior node
+    other = net.replace(boundary=moved)
+    np.testing.assert_array_equal(other.held_positions, net.start_positions[moved])
+    np.testing.assert_array_equal(other.start_positions[9], net.positions[9])  # newly held
+    np.testing.assert_array_equal(other.start_positions[1], net.held_positions[1])  # site
