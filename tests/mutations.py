@@ -138,7 +138,7 @@ MUTATIONS = (
     ),
     Mutation(
         "force norm: max-norm instead of the 2-norm",
-        RELAX,
+        SPRINGS,
         "float(norms.max(initial=0.0)), float(np.linalg.norm(f))",
         "float(norms.max(initial=0.0)), float(norms.max(initial=0.0))",
         _t(TWO_NORM),
