@@ -69,7 +69,8 @@ def main(argv=None) -> None:
                 f"| {min(r['margin'] for r in runs):.3g} |"
             )
     left.set_xlabel("shear strain gamma")
-    left.set_ylabel("shear stress sigma_xy (virial, k / l_tri)")
+    left.set_ylabel("shear stress sigma_xy (virial, k)")  # 2D: force per length, in k
+    left.plot([], [], color="0.4", ls=":", lw=0.8, label="rigidity lost (one per realization)")
     right.set_xlabel("shear strain gamma")
     right.set_ylabel("fraction of springs broken")
     for ax in (left, right):

@@ -1,7 +1,7 @@
 """Figure 1: the initial networks of the four classes.
 
 One realization per class (the first seed), drawn whole (top) and in a window of 12 x 12 l_tri
-at the centre (bottom). Held (boundary) nodes in red (class IV: the layer one l_tri deep); in
+at the centre (bottom). Held (boundary) nodes in black (class IV: the layer one l_tri deep); in
 class II the edges of stiffness ``k / l0`` (``D = 1``) are orange, at the default 100 % all of
 them. Initial networks need no relaxation: this figure does not run LAMMPS.
 
@@ -41,7 +41,7 @@ def main(argv=None) -> None:
         plot.network(axes[1, column], net, linewidth=0.9, window=window, **style)
         axes[1, column].set_title("centre, 12 x 12 l_tri")
         print(f"class {kind}: {net!r}, mean degree {2 * net.n_edges / net.n_nodes:.2f}")
-    fig.suptitle(f"Initial networks (seed {args.seed}); held nodes in red")
+    fig.suptitle(f"Initial networks (seed {args.seed}); held nodes in black")
     _common.save(fig, args, "fig1_initial_networks")
     _common.finish(args)
 

@@ -45,7 +45,7 @@ def main(argv=None) -> None:
     bar.set_ticks(ticks, labels=[f"{t:.3g}" for t in ticks])
     bar.minorticks_off()
     bar.set_label("stretch l1 / l0")
-    fig.suptitle(f"Relaxed networks (seed {args.seed}, LAMMPS); held nodes in red")
+    fig.suptitle(f"Relaxed networks (seed {args.seed}, LAMMPS, harmonic); held nodes in black")
     _common.save(fig, args, "fig2_relaxed_networks")
     _common.finish(args)
 

@@ -20,7 +20,7 @@ from lmpnet.sweep import modulus_sweep
 
 DL = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5)
 DELETED = (0.0, 0.05, 0.1, 0.15, 0.2, 0.25)
-LAWS = {"harmonic": ("linear", "-", "o"), "quartic": ("nonlinear", "--", "s")}
+LAWS = {"harmonic": ("harmonic (linear)", "-", "o"), "quartic": ("quartic (nonlinear)", "--", "s")}
 
 
 def main(argv=None) -> None:
@@ -43,12 +43,17 @@ def main(argv=None) -> None:
         }
         for ax, kind, scale in ((axes[0], "II", 1.0), (axes[1], "III", 100.0)):
             sweep = sweeps[kind]
+            # Hollow markers under the error bars (std over the realizations), which stay visible.
             ax.errorbar(
                 sweep.values * scale, sweep.mean, yerr=sweep.std, color=plot.CLASS_COLORS[kind],
-                linestyle=line, marker=marker, capsize=3, label=f"class {kind}, {name}",
+                linestyle=line, marker=marker, ms=5, mfc="white", capsize=4, elinewidth=1.2,
+                label=f"class {kind}, {name}",
             )  # fmt: skip
             four = sweeps["IV"]
-            label = f"class IV, {name}: {four.mean[0]:.2f} ± {four.std[0]:.2f}"
+            label = (f"class IV (no such parameter: one value), {name}: {four.mean[0]:.2f} ± "
+                     f"{four.std[0]:.2f}")  # fmt: skip
+            ax.axhspan(four.mean[0] - four.std[0], four.mean[0] + four.std[0],
+                       color=plot.CLASS_COLORS["IV"], alpha=0.15, lw=0)  # fmt: skip
             ax.axhline(four.mean[0], color=plot.CLASS_COLORS["IV"], ls=line, lw=1.2, label=label)
         tables += [f"### {name} springs ({law})", ""]
         tables += [sweeps[k].table() + "\n" for k in ("II", "III", "IV")]

@@ -148,7 +148,7 @@ def network(
         bar.set_label(colorbar if isinstance(colorbar, str) else "")
     if boundary:
         held = x[network.boundary]
-        ax.scatter(held[:, 0], held[:, 1], s=1.5, c="tab:red", lw=0, zorder=2, label="held")
+        ax.scatter(held[:, 0], held[:, 1], s=1.5, c="black", lw=0, zorder=2, label="held")
     ax.set_aspect("equal")
     if window is None:
         ax.autoscale_view()

@@ -830,15 +830,19 @@ def draw_figures(store: Store | str | os.PathLike, folder: str | os.PathLike) ->
     networks = [stage_network(r["generate"]) for r in results]
     relaxed = all("relax" in r for r in results)
     positions = [r["relax"]["positions"] for r in results] if relaxed else None
-    first = f"{name}: class {kind}, seed {results[0]['seed']}"
+    law = _scene_of(store.scene_text).law.name
+    first = f"{name}: class {kind}, seed {results[0]['seed']}, {law}"
 
-    fig, ax = axes(first + (", relaxed" if relaxed else ", initial"), size=(7.5, 7.5))
+    # Thin edges scaled to the network's size, so that a paper-size network stays readable.
+    width = float(np.clip(25.0 / np.sqrt(networks[0].n_edges), 0.08, 0.8))
+    fig, ax = axes(first + (", relaxed" if relaxed else ", initial"), size=(8.0, 8.0))
     if relaxed:
         net, x = networks[0], positions[0]
         stretch = analysis.stretches(net, x) if np.all(net.l0 > 0) else None
-        plot.network(ax, net, x, color_by=stretch, colorbar="stretch l1 / l0")
+        plot.network(ax, net, x, color_by=stretch, colorbar="stretch l1 / l0", linewidth=width)
     else:
-        plot.network(ax, networks[0])
+        plot.network(ax, networks[0], linewidth=width)
+    ax.legend(loc="upper right", fontsize="small", markerscale=4, framealpha=0.8)  # held nodes
     save(fig, "network.png")
 
     initial = np.concatenate([analysis.bond_lengths(n) for n in networks])

@@ -77,7 +77,7 @@ class ModulusSweep:
         for v, m, s, e in zip(
             self.values, self.mean, self.std, self.error_bound.max(axis=1), strict=True
         ):
-            value = "" if v is None else f"{v:g}"
+            value = "(the class's defaults)" if v is None else f"{v:g}"
             lines.append(f"| {value} | {m:.4f} | {s:.4f} | {len(self.seeds)} | {e:.1e} |")
         return "\n".join(lines)
 
