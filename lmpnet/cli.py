@@ -137,9 +137,16 @@ def _deck(args: argparse.Namespace) -> int:
 
 
 def _plot(args: argparse.Namespace) -> int:
+    from lmpnet.errors import ParameterError
     from lmpnet.run import draw_figures
 
     path = Path(args.results)
+    if not path.exists() and not path.with_name(path.name + ".d").is_dir():
+        raise ParameterError(f"RESULTS.h5 = {str(path)!r}: no such store (make one with "
+                             "`lmpnet run SCENE --out RESULTS.h5`)")  # fmt: skip
+    if path.is_file() and path.read_bytes()[:8] != b"\x89HDF\r\n\x1a\n":
+        raise ParameterError(f"RESULTS.h5 = {str(path)!r} is not an HDF5 file (a store is "
+                             "the file `lmpnet run` writes)")  # fmt: skip
     folder = Path(args.output) if args.output else path.with_name(f"{path.stem}_figures")
     for file in draw_figures(path, folder):
         print(file)

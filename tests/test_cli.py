@@ -82,3 +82,15 @@ def test_no_command_is_a_usage_error(capsys):
         main([])
     assert stop.value.code == 2
     assert "usage: lmpnet" in capsys.readouterr().err
+
+
+def test_plot_of_no_store_or_of_a_file_that_is_not_one_says_so(tmp_path, capsys):
+    """Both are a user's mistake (exit status 2), each told in the command line's words."""
+    assert main(["plot", str(tmp_path / "nothere.h5")]) == 2
+    assert "no such store (make one with `lmpnet run SCENE --out RESULTS.h5`)" in (
+        capsys.readouterr().err
+    )
+    script = tmp_path / "not-hdf5.py"
+    script.write_text("print('hello')\n")
+    assert main(["plot", str(script)]) == 2
+    assert "is not an HDF5 file" in capsys.readouterr().err
