@@ -12,9 +12,6 @@ markdown_extensions:
   - toc:
       permalink: true
   - pymdownx.superfences
-  - pymdownx.snippets:
-      base_path: [".", "figures"]
-      check_paths: true
 plugins:
   - search
   - mkdocstrings:
@@ -34,8 +31,17 @@ plugins:
             merge_init_into_class: true
 nav:
   - Overview: index.md
-  - The paper and lmpnet: reproduction.md
+  - Concepts: concepts.md
+  - Command line, scenes, store: scenes.md
+  - Your own network: own-network.md
+  - The paper and lmpnet: figures/REPRODUCTION.md
+  - Results: figures/RESULTS.md
+  - Beyond the paper: extensions.md
+  - Accuracy, cost and scale: performance.md
+  - LAMMPS: lammps.md
   - LAMMPS notes: lammps-notes.md
+  - Tests: testing.md
+  - Layout: layout.md
   - API:
       - Networks: api/network.md
       - Generators: api/generate.md
