@@ -34,6 +34,7 @@ Springs at positions: :func:`interior_force` (the residual every relaxation is j
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -54,6 +55,10 @@ __all__ = [
     "spring_energy",
     "spring_tension",
 ]
+
+_CONVEXITY: dict[bytes, float] = {}
+"""Springs.convexity's eigenvalues by the content they depend on (edges, c2, interior)."""
+_CONVEXITY_SIZE = 32
 
 LAWS = ("harmonic", "quartic")
 """The spring laws: ``"harmonic"`` (the paper's "linear") and ``"quartic"`` ("nonlinear")."""
@@ -279,6 +284,19 @@ class Springs:
         """
         if np.any(self.lt != 0) or self.bending is not None:
             return float("nan")
+        # A network's sheared states have the same c2, edges and interior: one eigenvalue
+        # serves all (38 ms at 2900 nodes, 4.6 s at 1e5; the key hashes in ~5 ms at 1e5).
+        key = hashlib.blake2b(digest_size=16)
+        for array in (self.edges, self.c2, np.asarray(interior, dtype=bool)):
+            key.update(np.ascontiguousarray(array).tobytes())
+        digest = key.digest()
+        if digest not in _CONVEXITY:
+            if len(_CONVEXITY) >= _CONVEXITY_SIZE:
+                _CONVEXITY.pop(next(iter(_CONVEXITY)))  # the oldest
+            _CONVEXITY[digest] = self._smallest_interior_eigenvalue(interior)
+        return _CONVEXITY[digest]
+
+    def _smallest_interior_eigenvalue(self, interior: np.ndarray) -> float:
         from scipy.sparse.linalg import eigsh
 
         block = self.laplacian()[interior][:, interior].tocsc()

@@ -266,3 +266,19 @@ def test_convexity_is_the_same_bits_every_call():
     assert len(values) == 1
     dense = np.linalg.eigvalsh(springs.laplacian()[net.interior][:, net.interior].toarray())
     assert float.fromhex(values.pop()) == pytest.approx(dense.min(), rel=1e-12)
+
+
+def test_convexity_is_remembered_by_what_it_depends_on():
+    """The eigenvalue is kept by content (edges, c2, interior): the same network asks once, and
+    a network whose c2 doubles gets twice the value (lambda_min scales with c2), never the
+    remembered one; another interior gets its own."""
+    net = lmpnet.make_network("III", seed=1, nx=10, ny=12)
+    springs = Springs.of(net, "harmonic")
+    first = springs.convexity(net.interior)
+    assert springs._smallest_interior_eigenvalue(net.interior) == first
+    assert Springs.of(net, "quartic").convexity(net.interior) == first  # same c2
+    doubled = Springs.of(net.replace(k=2.0 * net.k), "harmonic").convexity(net.interior)
+    assert doubled == pytest.approx(2.0 * first, rel=1e-12)
+    held = net.boundary.copy()
+    held[np.flatnonzero(net.interior)[0]] = True
+    assert springs.convexity(~held) > first  # a node more held: a stiffer interior block
