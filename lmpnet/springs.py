@@ -286,15 +286,21 @@ class Springs:
             return float("nan")
         # A network's sheared states have the same c2, edges and interior: one eigenvalue
         # serves all (38 ms at 2900 nodes, 4.6 s at 1e5; the key hashes in ~5 ms at 1e5).
-        key = hashlib.blake2b(digest_size=16)
-        for array in (self.edges, self.c2, np.asarray(interior, dtype=bool)):
-            key.update(np.ascontiguousarray(array).tobytes())
-        digest = key.digest()
+        digest = self.interior_block_key(interior)
         if digest not in _CONVEXITY:
-            if len(_CONVEXITY) >= _CONVEXITY_SIZE:
+            while _CONVEXITY and len(_CONVEXITY) >= _CONVEXITY_SIZE:
                 _CONVEXITY.pop(next(iter(_CONVEXITY)))  # the oldest
             _CONVEXITY[digest] = self._smallest_interior_eigenvalue(interior)
         return _CONVEXITY[digest]
+
+    def interior_block_key(self, interior: np.ndarray) -> bytes:
+        """A digest of what the interior block ``L_II`` of the ``c2`` Laplacian depends on
+        (edges, ``c2``, the interior mask): equal keys, equal blocks. Caches of quantities of
+        ``L_II`` (its smallest eigenvalue here, its LU factor in the reference engine) use it."""
+        key = hashlib.blake2b(digest_size=16)
+        for array in (self.edges, self.c2, np.asarray(interior, dtype=bool)):
+            key.update(np.ascontiguousarray(array).tobytes())
+        return key.digest()
 
     def _smallest_interior_eigenvalue(self, interior: np.ndarray) -> float:
         from scipy.sparse.linalg import eigsh

@@ -64,6 +64,12 @@ MAX_SHIFTS = 12  # tau = 1e-3 ... 1e8 times max|diag H|; then steepest descent
 ROUNDOFF = 64 * np.finfo(float).eps  # relative round-off of a sum of positive bond energies
 
 
+_LU: dict[bytes, object] = {}
+"""LU factors of ``L_II`` by :meth:`~lmpnet.springs.Springs.interior_block_key`: the sheared
+solves of a network reuse the relaxation's (two kept: they can be large at 1e6 nodes)."""
+_LU_SIZE = 2
+
+
 def _factor(a: sp.spmatrix):
     """Sparse LU of a symmetric matrix (symmetric ordering, diagonal pivots preferred)."""
     return splu(
@@ -98,8 +104,13 @@ def harmonic_solution(springs, interior, start, seconds=None) -> np.ndarray:
         rhs = -(l_ib @ start[~interior])  # (M, 2): x and y solved together
         if springs.shift is not None:  # periodic: the shifts load the nodes too
             rhs -= springs.shift_load()[interior]
+    key = springs.interior_block_key(interior)
     with _timed(seconds, "factor"):
-        lu = _factor(l_ii)
+        if key not in _LU:
+            while _LU and len(_LU) >= _LU_SIZE:
+                _LU.pop(next(iter(_LU)))  # the oldest
+            _LU[key] = _factor(l_ii)
+        lu = _LU[key]
     x = start.copy()
     with _timed(seconds, "solve"):
         x[interior] = lu.solve(rhs)
