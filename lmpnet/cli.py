@@ -142,8 +142,8 @@ def _plot(args: argparse.Namespace) -> int:
 
     path = Path(args.results)
     if not path.exists() and not path.with_name(path.name + ".d").is_dir():
-        raise ParameterError(f"RESULTS.h5 = {str(path)!r}: no such store (make one with "
-                             "`lmpnet run SCENE --out RESULTS.h5`)")  # fmt: skip
+        raise ParameterError(f"no store at {path} (make one with `lmpnet run SCENE --out "
+                             f"{path}`)")  # fmt: skip
     if path.is_file() and path.read_bytes()[:8] != b"\x89HDF\r\n\x1a\n":
         raise ParameterError(f"RESULTS.h5 = {str(path)!r} is not an HDF5 file (a store is "
                              "the file `lmpnet run` writes)")  # fmt: skip

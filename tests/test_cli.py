@@ -87,9 +87,7 @@ def test_no_command_is_a_usage_error(capsys):
 def test_plot_of_no_store_or_of_a_file_that_is_not_one_says_so(tmp_path, capsys):
     """Both are a user's mistake (exit status 2), each told in the command line's words."""
     assert main(["plot", str(tmp_path / "nothere.h5")]) == 2
-    assert "no such store (make one with `lmpnet run SCENE --out RESULTS.h5`)" in (
-        capsys.readouterr().err
-    )
+    assert "no store at" in (err := capsys.readouterr().err) and "`lmpnet run SCENE --out" in err
     script = tmp_path / "not-hdf5.py"
     script.write_text("print('hello')\n")
     assert main(["plot", str(script)]) == 2
