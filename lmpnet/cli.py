@@ -243,8 +243,10 @@ def build_parser() -> argparse.ArgumentParser:
                      help="run on the Dask cluster of this scheduler, e.g. tcp://host:8786 "
                      "(needs lmpnet[dask]); --processes is then ignored")  # fmt: skip
     run.add_argument("--no-resume", action="store_true",
-                     help="compute every realization again, replacing the stored ones "
-                     "(default: skip what the store holds)")  # fmt: skip
+                     help="start afresh: a store already at RESULTS.h5 is moved aside to "
+                     "RESULTS.h5.replaced-DATE-TIME (its parts with it; nothing is deleted) and "
+                     "every realization is computed (default: resume, skipping what the store "
+                     "holds, if its scene is the same once parsed)")  # fmt: skip
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     run.set_defaults(run=_run)
 
@@ -309,10 +311,11 @@ def main(argv: list[str] | None = None) -> int:
         # No such store or scene file, a store of another scene, no Dask (or its scheduler).
         print(f"lmpnet {args.command}: error: {error}", file=sys.stderr)
         return 2 if isinstance(error, FileNotFoundError) else 1
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as error:
         if args.command == "run":
-            print("\nlmpnet run: interrupted; the store keeps every realization that finished: "
-                  "the same command resumes it", file=sys.stderr)  # fmt: skip
+            said = str(error) or ("interrupted before any realization ran; the store, if made, "
+                                  "keeps what it had: the same command resumes it")
+            print(f"\nlmpnet run: {said}", file=sys.stderr)  # one line, no traceback
         return 130
 
 

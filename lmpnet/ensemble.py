@@ -5,7 +5,9 @@ relaxes it with :func:`lmpnet.relax`; :func:`map_tasks` is the general form (one
 argument tuple), used also by :mod:`lmpnet.sweep`. Calls run in a
 :class:`concurrent.futures.ProcessPoolExecutor` (``spawn`` start method: a LAMMPS/MPI library
 already loaded in the parent is never forked; the pool is kept for the next ensemble of the same
-size) and come back in the order of the tasks, whatever order they finish in. Each realization
+size; the workers do not import the calling script, so no ``__main__`` guard is needed, and
+ignore Ctrl-C, which stops them from the parent) and come back in the order of the tasks,
+whatever order they finish in. Each realization
 depends on its seed only, so the same seeds give the same results bit for bit, in one process
 or many.
 
@@ -16,7 +18,12 @@ from __future__ import annotations
 
 import atexit
 import multiprocessing
+import multiprocessing.context
 import os
+import signal
+import sys
+import threading
+import types
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
@@ -32,20 +39,69 @@ from lmpnet.relaxation import Relaxed, relax
 __all__ = ["check_seeds", "map_tasks", "relax_ensemble"]
 
 
-_POOLS: dict[int, ProcessPoolExecutor] = {}
+_POOLS: dict[int | tuple[int, str], ProcessPoolExecutor] = {}
 
 
-def _pool(processes: int) -> ProcessPoolExecutor:
+class _WorkerProcess(multiprocessing.context.SpawnProcess):
+    """A ``spawn`` worker that does not import the calling script and ignores Ctrl-C.
+
+    A ``spawn`` child normally runs the parent's ``__main__`` file again (as ``__mp_main__``),
+    which is why a plain script without an ``if __name__ == "__main__":`` guard fails: its
+    children start the study again, and Python refuses to start a pool during their start-up.
+    lmpnet's workers run lmpnet's own functions only, so they need nothing of the script: the
+    child is started while ``sys.modules["__main__"]`` is an empty module (no file to run). And
+    it is started with SIGINT ignored (a disposition the child inherits through ``exec``), so a
+    Ctrl-C reaches only the parent, which stops the workers and keeps what came back, instead of
+    every worker printing its own traceback.
+    """
+
+    @staticmethod
+    def _Popen(process_obj):
+        main = sys.modules["__main__"]
+        sys.modules["__main__"] = types.ModuleType("__main__")
+        previous = None
+        if threading.current_thread() is threading.main_thread():
+            previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+        try:
+            return multiprocessing.context.SpawnProcess._Popen(process_obj)
+        finally:
+            sys.modules["__main__"] = main
+            if previous is not None:
+                signal.signal(signal.SIGINT, previous)
+
+
+class _WorkerContext(multiprocessing.context.SpawnContext):
+    Process = _WorkerProcess
+
+
+def _pool(processes: int, main: bool = False) -> ProcessPoolExecutor:
     """A pool of ``processes`` workers, started once and kept for the next ensembles.
 
-    Starting a ``spawn`` worker costs seconds (a fresh interpreter imports lmpnet, LAMMPS and the
-    calling script), more than relaxing a network: one pool serves every ensemble of a script.
+    Starting a ``spawn`` worker costs seconds (a fresh interpreter imports lmpnet and LAMMPS),
+    more than relaxing a network: one pool serves every ensemble of a script. The workers do not
+    import the calling script (:class:`_WorkerProcess`: a script needs no ``__main__`` guard);
+    ``main=True`` gives plain ``spawn`` workers that do, for a task defined in the script itself
+    (which then needs the guard, as for any ``spawn`` pool).
     """
-    pool = _POOLS.get(processes)
+    key = (processes, "main") if main else processes
+    pool = _POOLS.get(key)
     if pool is None:
-        context = multiprocessing.get_context("spawn")
-        pool = _POOLS[processes] = ProcessPoolExecutor(processes, mp_context=context)
+        context = multiprocessing.get_context("spawn") if main else _WorkerContext()
+        pool = _POOLS[key] = ProcessPoolExecutor(processes, mp_context=context)
     return pool
+
+
+def _stop(pool: ProcessPoolExecutor) -> None:
+    """Stop ``pool`` now: its queued tasks cancelled, its running workers terminated."""
+    for key, kept in list(_POOLS.items()):
+        if kept is pool:
+            del _POOLS[key]
+    processes = list((getattr(pool, "_processes", None) or {}).values())  # no public way
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in processes:
+        process.terminate()
+    for process in processes:
+        process.join(5)
 
 
 @atexit.register
@@ -83,7 +139,10 @@ def map_tasks(
 
     Args:
         function: a module-level function (workers import it by name); its arguments and
-            result must pickle.
+            result must pickle. The workers do not import the calling script, so a plain
+            script needs no ``if __name__ == "__main__":`` guard; a function defined in the
+            script itself (``__main__``) is the exception: its workers must import the script,
+            which then needs the guard.
         tasks: the argument tuples, one per call.
         processes: worker processes; default ``os.cpu_count()`` (never more than there are
             tasks). ``1`` runs every task in this process, without a pool.
@@ -110,7 +169,7 @@ def map_tasks(
                 results[index] = function(*task)
                 bar.update()
             return results
-        pool = _pool(processes)
+        pool = _pool(processes, main=getattr(function, "__module__", None) == "__main__")
         futures = {pool.submit(function, *task): index for index, task in enumerate(tasks)}
         try:
             for future in as_completed(futures):
@@ -119,8 +178,8 @@ def map_tasks(
         except BaseException as error:
             for future in futures:
                 future.cancel()
-            if isinstance(error, BrokenProcessPool):
-                _POOLS.pop(processes, None)  # a dead worker: start afresh next time
+            if isinstance(error, (BrokenProcessPool, KeyboardInterrupt)):
+                _stop(pool)  # a dead worker or Ctrl-C: stop the others, start afresh next time
             raise
     return results
 

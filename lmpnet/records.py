@@ -324,6 +324,9 @@ class Realization:
             attribute ``energy`` of the group ``relaxed``), JSON ones decoded.
         info: what the store recorded: ``written_at``, ``written_by``, ``lmpnet_version``,
             ``lammps_version``; for a failure ``error``, ``error_type`` and ``traceback``.
+        scene_text: the store's scene (from :meth:`~lmpnet.store.Store.read_realization`):
+            where :meth:`relaxed` finds the law, engine and tolerance of a realization written
+            before its ``relax`` stage recorded them.
     """
 
     key: str
@@ -331,6 +334,7 @@ class Realization:
     arrays: Mapping[str, Any]
     attrs: Mapping[str, Any]
     info: Mapping[str, Any]
+    scene_text: str | None = None
 
     @property
     def error(self) -> str | None:
@@ -353,8 +357,15 @@ class Realization:
     def relaxed(self, group: str | None = None) -> Relaxed:
         """The :class:`~lmpnet.relaxation.Relaxed` stored at the top level or in ``group``.
 
-        A stage without its own ``network/`` uses the realization's.
+        A stage without its own ``network/`` uses the realization's. A realization of a scene
+        (``lmpnet run``: stages ``generate`` and ``relax``) gives its relaxed state: the network
+        of ``generate`` (:func:`stage_network`) at the positions of ``relax``, with the relax
+        stage's diagnostics; bond vectors and lengths are recomputed from the positions, and
+        the tensions too when the scene stored no per-bond forces (springs.py at those
+        positions, as the engine's own check computes them).
         """
+        if group is None and "positions" not in self.arrays and "relax/positions" in self.arrays:
+            return self._scene_relaxed()
         arrays, attrs = (self.arrays, self.attrs) if group is None else self.group(group)
         network = None
         if "network/positions" not in arrays:
@@ -364,6 +375,41 @@ class Realization:
     def mapping(self) -> dict[str, Any]:
         """Its arrays and attributes as one nested dict (:func:`record_to_mapping`)."""
         return record_to_mapping(self.arrays, self.attrs)
+
+    def _scene_relaxed(self) -> Relaxed:
+        stages = self.mapping()
+        if "generate" not in stages:
+            raise KeyError(f"realization {self.key!r} has a relax stage but no generate stage "
+                           f"(has {self.groups}): no network to put its positions on")
+        network = stage_network(stages["generate"])
+        relax = stages["relax"]
+        law, engine, ftol = relax.get("law"), relax.get("engine"), relax.get("ftol")
+        if law is None:  # written before the relax stage recorded them: the store's scene
+            if self.scene_text is None:
+                raise KeyError(f"realization {self.key!r}: its relax stage does not say which "
+                               "law it relaxed (read it with Store.read_realization)")
+            from lmpnet.scene import load_scene
+
+            scene = load_scene(self.scene_text)
+            if scene.is_sweep:
+                scene = scene.points[int(self.key[1:4])].scene
+            law, engine, ftol = scene.law.name, scene.engine.name, scene.engine.ftol
+        springs = Springs.of(network, law)
+        x = np.asarray(relax["positions"], dtype=float)
+        vectors = springs.bond_vectors(x)
+        lengths = np.linalg.norm(vectors, axis=1)
+        forces = relax.get("bond_forces")
+        if forces is None:
+            forces = springs.bond_tension(lengths)
+        return Relaxed(
+            network=network, law=law, engine=engine, positions=x, energy=float(relax["energy"]),
+            bond_vectors=vectors, bond_lengths=lengths, bond_forces=forces,
+            converged=bool(relax["converged"]), residual=float(relax["residual"]),
+            force_norm=float(relax["force_norm"]), ftol=float(ftol),
+            iterations=int(relax["iterations"]), evaluations=int(relax["evaluations"]),
+            stop_reason=str(relax["stop_reason"]), timings=relax.get("timings", {}),
+            options=relax.get("options", {}), log=relax.get("log"),
+        )  # fmt: skip
 
 
 # -- scene realizations and ensemble summaries ---------------------------------------------------

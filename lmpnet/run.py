@@ -59,15 +59,16 @@ from lmpnet import statistics as stats
 
 # The spawn pools are lmpnet.ensemble's, one per size and process: starting one costs seconds
 # (a fresh interpreter imports lmpnet and LAMMPS), and a script or a test suite runs many runs.
-from lmpnet.ensemble import _POOLS, _pool
+from lmpnet.ensemble import _POOLS, _pool, _stop
 from lmpnet.errors import ConvergenceError, ParameterError
 from lmpnet.records import mapping_to_record, summary_to_mapping
 from lmpnet.scene import Plan, Scene, load_scene, plan, run_realization
 from lmpnet.store import Store, realization_key
 
 __all__ = [
-    "FIGURES", "RunReport", "deck_protocol", "draw_figures", "read_results", "run_scene",
-    "summarize", "write_decks",
+    "FIGURES", "Interrupted", "RunReport", "aggregate_scalars", "deck_protocol", "draw_figures",
+    "read_results", "realization_scalars", "run_scene", "summarize", "summarize_sweep",
+    "write_decks",
 ]  # fmt: skip
 
 _plan_of = plan  # summarize's argument is called plan
@@ -94,7 +95,19 @@ def _pool_failure(runs: Sequence[Mapping]) -> dict[str, Any]:
             "lost_std": _std(done)}  # fmt: skip
 
 
-def summarize(scene: Scene, plan: Plan | None, results: Sequence[Mapping]) -> dict[str, Any]:
+def _collapsed_split(scene: Scene, x: np.ndarray) -> tuple[np.ndarray, dict[str, Any] | None]:
+    """``x`` without its collapsed values (``measure.collapsed = "exclude"``) and what was left
+    out, or ``x`` itself and None (``"keep"``)."""
+    if scene.measure.collapsed == "keep":
+        return x, None
+    tol = scene.measure.collapsed_tolerance
+    keep = x > tol
+    return x[keep], {"count": int((~keep).sum()), "tolerance": tol, "of": int(x.size)}
+
+
+def summarize(
+    scene: Scene, plan: Plan | None, results: Sequence[Mapping], failed: Sequence[int] = ()
+) -> dict[str, Any]:
     """Run the ensemble stages of ``plan`` but ``figures`` on :func:`run_realization` results.
 
     ``results`` may also be realizations read back from a store (:func:`read_results`).
@@ -113,7 +126,11 @@ def summarize(scene: Scene, plan: Plan | None, results: Sequence[Mapping]) -> di
         is constant was not ranked (:func:`lmpnet.analysis.spread_problem`);
         ``statistics_table`` the ensemble ``row`` and its markdown ``table``. Standard
         deviations have ``ddof = 1`` (NaN for one realization), as in
-        :func:`lmpnet.statistics.ensemble_statistics`.
+        :func:`lmpnet.statistics.ensemble_statistics`. ``seeds`` the seeds summarized,
+        ``failed_seeds`` those of ``failed`` (the seeds that failed, left out of every
+        aggregate). With ``measure.collapsed = "exclude"`` (the default) the rankings leave out
+        the values at or below ``measure.collapsed_tolerance``, and ``excluded[measure][sample]``
+        says how many (``count``, ``tolerance``, ``of``); the pools keep every value.
     """
     plan_ = _plan_of(scene) if plan is None else plan
     if not results:
@@ -142,7 +159,12 @@ def summarize(scene: Scene, plan: Plan | None, results: Sequence[Mapping]) -> di
                                                   for r in results])  # fmt: skip
         out["pool"] = pool
     if "rank" in stages:
-        samples = {m: out["pool"][m] for m in ("lengths", "stretches", "pores") if m in out["pool"]}
+        samples, excluded = {}, {}
+        for m in ("lengths", "stretches", "pores"):
+            for key, x in out["pool"].get(m, {}).items():
+                samples.setdefault(m, {})[key], left_out = _collapsed_split(scene, x)
+                if left_out is not None:
+                    excluded.setdefault(m, {})[key] = left_out
         constant = {m: {key: why for key, x in pool.items()
                         if (why := analysis.spread_problem(x, f"{m} ({key})"))}
                     for m, pool in samples.items()}  # fmt: skip
@@ -150,6 +172,8 @@ def summarize(scene: Scene, plan: Plan | None, results: Sequence[Mapping]) -> di
                            if key not in constant[m]} for m, pool in samples.items()}  # fmt: skip
         if any(constant.values()):  # e.g. class I's relaxed lengths: the regular lattice
             out["unranked"] = {m: why for m, why in constant.items() if why}
+        if excluded:
+            out["excluded"] = excluded
     if "statistics_table" in stages:
         # statistics.ensemble_statistics's mean and std, from the rows the realizations kept.
         rows = [r["statistics"] for r in results]
@@ -160,6 +184,8 @@ def summarize(scene: Scene, plan: Plan | None, results: Sequence[Mapping]) -> di
         label = scene.network.kind + (f" ({scene.name})" if scene.name else "")
         out["statistics_table"] = {"row": row, "table": stats.statistics_table({label: row})}
     out["stages_run"] = tuple(s for s in stages if s in out)
+    out["seeds"] = [int(r["seed"]) for r in results]
+    out["failed_seeds"] = [int(seed) for seed in failed]
     return out
 
 
@@ -188,6 +214,9 @@ class RunReport:
         repaired: the store's unreadable files this run moved aside (:meth:`Store.repair`),
             one line each: the file, why, where it went; their realizations were recomputed.
         figures: the PNG files drawn (scenes that measure ``figures``; :func:`draw_figures`).
+        points: the number of sweep points (0: the scene has no ``[sweep]``); the
+            realizations' keys are then ``p000_seed_00000``...
+        replaced: where ``resume=False`` moved the store that was there, or None.
     """
 
     path: Path
@@ -203,6 +232,8 @@ class RunReport:
     summary_error: str | None = None
     repaired: tuple[str, ...] = ()
     figures: tuple[Path, ...] = ()
+    points: int = 0
+    replaced: str | None = None
 
     def __post_init__(self) -> None:
         for name in ("failed", "timings", "stage_timings"):
@@ -218,8 +249,11 @@ class RunReport:
         t = self.stage_timings
         lines = [
             f"store     {self.path}",
-            f"scene     {self.scene or '(text)'}: {len(self.seeds)} realization(s), "
-            f"seeds {self.seeds[0]}..{self.seeds[-1]}",
+            *([f"replaced  the store that was there (--no-resume) was moved to {self.replaced}"]
+              if self.replaced else []),
+            f"scene     {self.scene or '(text)'}: "
+            + (f"{self.points} sweep points x " if self.points else "")
+            + f"{len(self.seeds)} realization(s), seeds {self.seeds[0]}..{self.seeds[-1]}",
             f"ran on    {self.runner}",
             f"computed  {len(self.computed)}: {' '.join(self.computed) or '-'}",
             f"skipped   {len(self.skipped)} (already in the store)",
@@ -238,6 +272,10 @@ class RunReport:
             lines.append(f"time      {t['total']:.1f} s total")
         if self.summary_error:
             lines.append(f"summary   FAILED: {self.summary_error}")
+        elif self.summary is not None and "points" in self.summary:
+            lines.append("summary   per sweep point (in /summary/points): mean +- std over "
+                         "the seeds that succeeded")  # fmt: skip
+            lines += _sweep_lines(self.summary)
         elif self.summary is not None:
             lines.append(f"summary   {', '.join(self.summary['stages_run']) or '-'} (in /summary)")
             lines += _summary_lines(self.summary)
@@ -247,12 +285,73 @@ class RunReport:
         return "\n".join(lines)
 
 
+_HEADLINE = {
+    "modulus": ("shear_modulus.ratio", "mu/mu0"),
+    "lengths": ("lengths.relaxed.mean", "<l1>"),
+    "stretches": ("stretches.relaxed.mean", "<l1/l0>"),
+    "pores": ("pores.relaxed.mean", "<pore area>"),
+    "degrees": ("degrees.degrees.mean", "<z>"),
+    "statistics": ("statistics.mean_relaxed_over_initial", "<l1>/<l0>"),
+    "rigidity": ("rigidity.mean_degree", "z"),
+    "failure": ("failure.rigidity_lost_at", "rigidity lost at"),
+}  # fmt: skip
+"""The scalar that stands for each measurement in a sweep's one-line summary and figure:
+``measure -> (path of realization_scalars, label)``."""
+
+
+def _sweep_lines(summary: Mapping[str, Any]) -> list[str]:
+    lines = []
+    for name, entry in summary["points"].items():
+        setting = ", ".join(f"{k} = {v!r}" for k, v in entry["setting"].items())
+        lines.append(f"  {name} {setting}:")
+        if "summary" not in entry:
+            lines.append(f"    every seed failed ({', '.join(map(str, entry['failed_seeds']))})")
+            continue
+        over = _over(entry["summary"])
+        headline = [f"{label} = {entry['scalars'][path]['mean']:.6g} +- "
+                    f"{entry['scalars'][path]['std']:.3g}"
+                    for path, label in _HEADLINE.values() if path in entry["scalars"]]  # fmt: skip
+        if headline:
+            lines.append(f"    {', '.join(headline)} (mean +- std {over})")
+        lines += [f"  {line}" for line in _summary_lines(entry["summary"])
+                  if "best law" in line or "not ranked" in line]  # fmt: skip
+    return lines
+
+
+def _over(summary: Mapping[str, Any]) -> str:
+    """``over 10 seeds`` or ``over 8 of 10 seeds; seeds 3, 7 failed, left out``."""
+    n, failed = len(summary.get("seeds", ())), list(summary.get("failed_seeds", ()))
+    if not failed:
+        return f"over {n} seed{'s' if n != 1 else ''}"
+    return (f"over {n} of {n + len(failed)} seeds; seed{'s' if len(failed) > 1 else ''} "
+            f"{', '.join(map(str, failed))} failed, left out")  # fmt: skip
+
+
+def _ranking_line(measure, sample, ranking, excluded) -> str:
+    skipped = getattr(ranking, "skipped", None)
+    if skipped is None:  # read back from a store: ranking_to_mapping's dict
+        best, laws, n, skipped = ranking["best"], ranking["order"], ranking["n"], ranking["skipped"]
+    else:
+        best, laws, n = ranking.best, ranking.laws, ranking.n
+    notes = []
+    if excluded is not None:
+        notes.append(f"{excluded['count']} of {excluded['of']} values <= "
+                     f"{excluded['tolerance']:g} (collapsed) left out"
+                     if excluded["count"] else "no collapsed value to leave out")  # fmt: skip
+    else:
+        notes.append("collapsed values kept")
+    notes += [f"{law} skipped: {why}" for law, why in skipped.items()]
+    return (f"  {measure} ({sample}): best law {best} (order {', '.join(laws)}; n = {n}; "
+            f"{'; '.join(notes)})")  # fmt: skip
+
+
 def _summary_lines(summary: Mapping[str, Any]) -> list[str]:
     lines = []
+    over = _over(summary)
     modulus = summary.get("pool", {}).get("modulus")
     if modulus is not None:
         lines.append(f"  modulus mu = {modulus['mean']:.6g} +- {modulus['std']:.3g} (std), "
-                     f"mu/mu0 = {np.mean(modulus['ratio']):.6g}")  # fmt: skip
+                     f"mu/mu0 = {np.mean(modulus['ratio']):.6g} ({over})")  # fmt: skip
     if modulus is not None and np.any(modulus.get("floppy", False)):
         floppy = int(np.sum(modulus["floppy"]))
         lines.append(f"  {floppy} of {len(modulus['floppy'])} realizations FLOPPY: their mu is "
@@ -262,22 +361,22 @@ def _summary_lines(summary: Mapping[str, Any]) -> list[str]:
         lines.append(f"  rigidity: z = {rigid['mean_degree'].mean():.4f}, floppy modes "
                      f"{rigid['floppy_modes'].mean():.1f}, {int(rigid['rigid'].sum())} of "
                      f"{len(rigid['rigid'])} rigid, spanning rigid cluster in "
-                     f"{int(rigid['spans'].sum())}")  # fmt: skip
+                     f"{int(rigid['spans'].sum())} ({over})")  # fmt: skip
     failure = summary.get("pool", {}).get("failure")
     if failure is not None:
         lost = failure["rigidity_lost_at"]
         lines.append(f"  failure: rigidity lost at strain {failure['lost_mean']:.4g} +- "
                      f"{failure['lost_std']:.2g} (std; {int(np.isfinite(lost).sum())} of "
                      f"{len(lost)} realizations), {np.mean(failure['n_broken']):.1f} springs "
-                     "broken on average")  # fmt: skip
+                     f"broken on average ({over})")  # fmt: skip
     for measure, samples in summary.get("rank", {}).items():
         for sample, ranking in samples.items():
-            lines.append(f"  {measure} ({sample}): best law {ranking.best} (order "
-                         f"{', '.join(ranking.laws)}; n = {ranking.n})")  # fmt: skip
+            excluded = summary.get("excluded", {}).get(measure, {}).get(sample)
+            lines.append(_ranking_line(measure, sample, ranking, excluded) + f" ({over})")
     for samples in summary.get("unranked", {}).values():
         lines += [f"  not ranked: {why}" for why in samples.values()]
     if "statistics_table" in summary:
-        lines += ["", summary["statistics_table"]["table"]]
+        lines += ["", f"statistics {over}:", summary["statistics_table"]["table"]]
     return lines
 
 
@@ -316,25 +415,28 @@ def _realize(text: str, seed: int) -> tuple[str, dict[str, Any], float]:
         return "failed", info, time.perf_counter() - t
 
 
-def _in_process(text: str, seeds: Sequence[int]) -> Iterator[tuple[int, tuple]]:
-    for seed in seeds:
-        yield seed, _realize(text, seed)
+Task = tuple[str, str, int]
+"""One realization to compute: ``(key, scene text, seed)``; its outcome comes back by key."""
 
 
-def _in_pool(
-    text: str, seeds: Sequence[int], processes: int, task=_realize
-) -> Iterator[tuple[int, tuple]]:
-    """``(seed, outcome)`` of ``task(text, seed)`` as they finish, in a pool of ``processes``.
+def _in_process(tasks: Sequence[Task]) -> Iterator[tuple[str, tuple]]:
+    for key, text, seed in tasks:
+        yield key, _realize(text, seed)
+
+
+def _in_pool(tasks: Sequence[Task], processes: int, task=_realize) -> Iterator[tuple[str, tuple]]:
+    """``(key, outcome)`` of ``task(text, seed)`` as they finish, in a pool of ``processes``.
 
     At most ``processes + 1`` realizations are in the pool at once (one queued per worker
     keeps them busy while this process writes). A worker that dies (a crash in LAMMPS) breaks
     the pool and every realization in it; those are run again alone, one at a time, in a fresh
     pool, so the one that dies alone is the culprit and is reported failed, and the others
-    complete. ``task`` is a module-level function (workers import it by name).
+    complete. ``task`` is a module-level function (workers import it by name). When this
+    generator is left early (Ctrl-C, an error, ``close()``), the workers are stopped at once.
     """
-    queue, suspects = deque(seeds), deque()
-    running: dict[Future, int] = {}
-    pool, alone, broken = None, False, False
+    queue, suspects = deque(tasks), deque()
+    running: dict[Future, Task] = {}
+    pool, alone, broken, finished_all = None, False, False, False
     try:
         while queue or suspects or running:
             if not running:
@@ -342,30 +444,33 @@ def _in_pool(
                     pool, broken = _pool(processes), False
                 alone = bool(suspects)
                 if alone:
-                    seed = suspects.popleft()
-                    running[pool.submit(task, text, seed)] = seed
+                    item = suspects.popleft()
+                    running[pool.submit(task, item[1], item[2])] = item
             while not (alone or broken) and queue and len(running) <= processes:
-                seed = queue.popleft()
-                running[pool.submit(task, text, seed)] = seed
+                item = queue.popleft()
+                running[pool.submit(task, item[1], item[2])] = item
             finished, _ = wait(running, return_when=FIRST_COMPLETED)
             outcomes = []
             for future in finished:
-                seed = running.pop(future)
+                item = running.pop(future)
                 try:
-                    outcomes.append((seed, future.result()))
+                    outcomes.append((item[0], future.result()))
                 except BrokenProcessPool as error:
                     if alone:
-                        outcomes.append((seed, ("failed", _worker_died(error), math.nan)))
+                        outcomes.append((item[0], ("failed", _worker_died(error), math.nan)))
                     else:
-                        suspects.append(seed)
+                        suspects.append(item)
                     if not broken:
                         broken = True
                         _POOLS.pop(processes, None)
                         pool.shutdown(wait=False, cancel_futures=True)
             yield from outcomes
+        finished_all = True
     finally:
         for future in running:
             future.cancel()  # on an interrupt or an error here: start no more
+        if not finished_all and pool is not None and running:
+            _stop(pool)  # and stop those running: nothing is left computing for no one
 
 
 def _worker_died(error: BaseException) -> dict[str, str]:
@@ -376,7 +481,7 @@ def _worker_died(error: BaseException) -> dict[str, str]:
     }
 
 
-def _on_dask(text: str, seeds: Sequence[int], scheduler) -> Iterator[tuple[int, tuple]]:
+def _on_dask(tasks: Sequence[Task], scheduler) -> Iterator[tuple[str, tuple]]:
     try:
         import distributed
     except ImportError as error:
@@ -387,17 +492,18 @@ def _on_dask(text: str, seeds: Sequence[int], scheduler) -> Iterator[tuple[int, 
     own = not isinstance(scheduler, distributed.Client)
     client = distributed.Client(scheduler) if own else scheduler
     try:
-        futures = {client.submit(_realize, text, seed, pure=False): seed for seed in seeds}
+        futures = {client.submit(_realize, text, seed, pure=False): key
+                   for key, text, seed in tasks}  # fmt: skip
         try:
             for future in distributed.as_completed(futures):
-                seed = futures[future]
+                key = futures[future]
                 try:
-                    yield seed, future.result()
+                    yield key, future.result()
                 except Exception as error:  # e.g. KilledWorker: its workers kept dying
                     info = {"error": f"on the Dask cluster: {error}",
                             "error_type": type(error).__qualname__,
                             "traceback": "".join(traceback.format_exception(error))}  # fmt: skip
-                    yield seed, ("failed", info, math.nan)
+                    yield key, ("failed", info, math.nan)
         finally:
             client.cancel(list(futures))
     finally:
@@ -489,8 +595,11 @@ def run_scene(
         scheduler: a Dask scheduler address (``"tcp://host:8786"``) or a
             ``distributed.Client``: run the realizations on that cluster instead.
         progress: show a progress bar (stderr).
-        resume: skip the realizations already in the store (default). ``False`` computes
-            every realization again, each replacing its stored one when it is committed.
+        resume: skip the realizations already in the store (default; the stored scene must
+            be the same scene once parsed: comments and key order do not matter). ``False``
+            starts afresh: a store already at ``store_path`` is moved aside (renamed
+            ``NAME.replaced-YYYYmmdd-HHMMSS``, its parts folder with it; nothing is deleted,
+            :attr:`RunReport.replaced` says where) and every realization is computed.
         figures_folder: where a scene that measures ``figures`` gets its PNGs (default:
             ``RESULTS_figures/`` beside the store, as ``lmpnet plot``).
 
@@ -499,7 +608,9 @@ def run_scene(
 
     Raises:
         ParameterError: a bad ``processes``, or a call under ``mpiexec`` with several ranks.
-        ValueError: the store holds another scene's run.
+        ValueError: the store holds another scene's run (the message says what differs).
+        Interrupted: Ctrl-C (a ``KeyboardInterrupt``): the workers were stopped and the store
+            consolidated with what came back; the message says what was kept.
         ImportError: ``scheduler`` given without Dask's ``distributed``.
     """
     from lmpnet.engines.lammps import parallel
@@ -522,7 +633,9 @@ def run_scene(
     _check_budget(scene, plan_, store_path, processes)  # before a store or a key is made
     text = scene.source or scene.to_toml()
     provenance = _provenance(scene, plan_)
-    store = Store.create(store_path, text, provenance, exist_ok=True)
+    replaced = None if resume else _move_aside(Path(store_path))
+    store = Store.create(store_path, text, provenance, exist_ok=True,
+                         same_scene=lambda stored: _same_scene(stored, scene, store_path))
     stored, now = store.provenance.get("network_file"), provenance.get("network_file")
     same = ("path", "sha256", "nodes_sha256")
     if stored is not None and any(stored.get(k) != (now or {}).get(k) for k in same):
@@ -531,24 +644,25 @@ def run_scene(
                          f"{now['path']} (sha256 {now['sha256'][:12]}...): resuming would mix "
                          "networks (use another store)")  # fmt: skip
     store.repair()  # an unreadable part is moved aside, and computed again below
-    keys = {seed: realization_key(seed) for seed in scene.seeds}
-    done = store.done() if resume else set()
-    skipped = tuple(keys[s] for s in scene.seeds if keys[s] in done)
-    missing = [s for s in scene.seeds if keys[s] not in done]
+    tasks = _tasks(scene, text)
+    done = store.done()
+    skipped = tuple(key for key, _, _ in tasks if key in done)
+    missing = [task for task in tasks if task[0] not in done]
     processes = max(1, min(processes, len(missing)))
     if scheduler is not None:
-        outcomes = _on_dask(text, missing, scheduler)
+        outcomes = _on_dask(missing, scheduler)
     elif processes == 1:
-        outcomes = _in_process(text, missing)
+        outcomes = _in_process(missing)
     else:
-        outcomes = _in_pool(text, missing, processes)
+        outcomes = _in_pool(missing, processes)
 
+    seed_of = {key: seed for key, _, seed in tasks}
     computed, failed, timings = set(), {}, {}
-    bar = tqdm(total=len(keys), initial=len(skipped), desc=scene.name or "scene",
+    bar = tqdm(total=len(tasks), initial=len(skipped), desc=scene.name or "scene",
                unit="realization", disable=not progress)  # fmt: skip
     try:
-        for seed, (status, value, seconds) in outcomes:
-            key = keys[seed]
+        for key, (status, value, seconds) in outcomes:
+            seed = seed_of[key]
             timings[key] = seconds
             if status == "ok":
                 arrays, attrs = mapping_to_record(value)
@@ -565,20 +679,32 @@ def run_scene(
                 failed[key] = value["error"]
             bar.update()
             bar.set_postfix(failed=len(failed), refresh=False)
+    except KeyboardInterrupt:
+        bar.close()
+        outcomes.close()  # the workers are stopped
+        kept = len(store.done() & set(seed_of))
+        try:
+            store.consolidate()
+            where = f"consolidated in {store.path}"
+        except Exception as error:  # pragma: no cover - a second problem: say where the parts are
+            where = f"in {store.parts} (not consolidated: {error})"
+        raise Interrupted(f"interrupted: the store keeps {kept} of {len(tasks)} realizations "
+                          f"({len(computed)} from this run), {where}; the same command resumes "
+                          "it") from None  # fmt: skip
     finally:
         bar.close()
         outcomes.close()
     t1 = time.perf_counter()
 
     summary, summary_error = None, None
-    ok_keys = [keys[s] for s in scene.seeds if keys[s] in store.done()]
-    if ok_keys:
-        try:
-            summary = summarize(scene, plan_, read_results(store, ok_keys))
+    try:
+        summary = _summaries(scene, plan_, store, tasks)
+        if summary is not None:
             arrays, attrs = mapping_to_record(summary_to_mapping(summary))
+            ok_keys = sorted(store.done() & set(seed_of))
             store.write_summary(arrays, {**attrs, "realizations": ok_keys})
-        except Exception as error:
-            summary, summary_error = None, f"{type(error).__name__}: {error}"
+    except Exception as error:
+        summary, summary_error = None, f"{type(error).__name__}: {error}"
     t2 = time.perf_counter()
     store.consolidate()
     t3 = time.perf_counter()
@@ -590,7 +716,7 @@ def run_scene(
         except Exception as error:
             summary_error = f"figures: {type(error).__name__}: {error}"
     t4 = time.perf_counter()
-    order = [keys[s] for s in scene.seeds]
+    order = [key for key, _, _ in tasks]
     steps = {"realizations": t1 - t0, "summary": t2 - t1, "consolidate": t3 - t2,
              "figures": t4 - t3, "total": t4 - t0}  # fmt: skip
     return RunReport(
@@ -607,7 +733,148 @@ def run_scene(
         summary_error=summary_error,
         repaired=tuple(store.repaired),
         figures=figures,
+        points=len(scene.points) if scene.is_sweep else 0,
+        replaced=replaced,
     )
+
+
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C during :func:`run_scene`: the workers were stopped and the store consolidated;
+    the message says what it kept (one line, as ``lmpnet run`` prints it)."""
+
+
+def _tasks(scene: Scene, text: str) -> list[Task]:
+    """Every realization of ``scene`` as ``(key, text, seed)``: by seed, or by point and seed
+    (a sweep: ``p000_seed_00000``, each point's own scene text)."""
+    if not scene.is_sweep:
+        return [(realization_key(seed), text, seed) for seed in scene.seeds]
+    return [(f"{point.name}_{realization_key(seed)}", point.scene.to_toml(), seed)
+            for point in scene.points for seed in scene.seeds]  # fmt: skip
+
+
+def _difference(old: Mapping, new: Mapping, prefix: str = "") -> list[str]:
+    out = []
+    for key in sorted(set(old) | set(new), key=str):
+        a, b = old.get(key, "(unset)"), new.get(key, "(unset)")
+        if isinstance(a, Mapping) and isinstance(b, Mapping):
+            out += _difference(a, b, f"{prefix}{key}.")
+        elif a != b and not (isinstance(a, (list, tuple)) and isinstance(b, (list, tuple))
+                             and list(a) == list(b)):  # fmt: skip
+            out.append(f"{prefix}{key} = {a!r} in the store, {b!r} now")
+    return out
+
+
+def _same_scene(stored_text: str, scene: Scene, path) -> bool:
+    """Whether the store's scene is ``scene`` (parsed, not as text: comments, the order of keys
+    and defaults written out or not do not matter); else ValueError saying what differs."""
+    try:
+        old = load_scene(stored_text)
+    except ParameterError as error:
+        raise ValueError(f"the store at {path} holds a scene this lmpnet cannot read ({error}); "
+                         "resuming would mix runs (use another path, or --no-resume)") from None
+    if old == scene:
+        return True
+    what = _difference(old.to_dict(), scene.to_dict()) or ["(the scenes differ)"]
+    raise ValueError(f"the store at {path} holds another scene: {'; '.join(what[:4])}; resuming "
+                     "would mix runs (use another path, or --no-resume to start afresh)")
+
+
+def _move_aside(path: Path) -> str | None:
+    """``--no-resume``: move an existing store (run file and parts) to ``NAME.replaced-STAMP``
+    beside it, so the run starts afresh and nothing is deleted; the new name, or None."""
+    parts = Path(f"{path}.d")
+    if not (path.exists() or parts.exists()):
+        return None
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    target = path.with_name(f"{path.name}.replaced-{stamp}")
+    n = 1
+    while target.exists() or Path(f"{target}.d").exists():
+        n += 1
+        target = path.with_name(f"{path.name}.replaced-{stamp}-{n}")
+    if path.exists():
+        path.rename(target)
+    if parts.exists():
+        parts.rename(f"{target}.d")
+    return str(target)
+
+
+_NOT_SCALARS = {"seed", "timings", "options", "stages_run", "sheared", "params", "histogram",
+                "seconds", "cell", "log"}  # fmt: skip
+_SAMPLES = ("lengths", "stretches", "pores", "degrees")
+
+
+def realization_scalars(result: Mapping[str, Any]) -> dict[str, float]:
+    """Every scalar of a realization (``run_realization``'s dict, or read back), by dotted path
+    (``shear_modulus.ratio``), and the mean of each sample (``lengths.relaxed.mean``); flags
+    (booleans), seeds, timings and options left out."""
+    out: dict[str, float] = {}
+
+    def walk(prefix: str, mapping: Mapping) -> None:
+        for key, value in mapping.items():
+            if key in _NOT_SCALARS:
+                continue
+            path = f"{prefix}.{key}" if prefix else str(key)
+            if isinstance(value, Mapping):
+                walk(path, value)
+            elif isinstance(value, (bool, np.bool_)):
+                continue
+            elif isinstance(value, (int, float, np.integer, np.floating)):
+                out[path] = float(value)
+            elif (isinstance(value, np.ndarray) and value.ndim == 1 and value.size
+                  and path.split(".")[0] in _SAMPLES and value.dtype.kind in "fiu"):  # fmt: skip
+                out[f"{path}.mean"] = float(value.mean())
+
+    walk("", result)
+    return out
+
+
+def aggregate_scalars(results: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, float]]:
+    """``{path: {"mean", "std", "n"}}`` of :func:`realization_scalars` over ``results`` (std
+    with ``ddof = 1``, NaN for one realization)."""
+    rows = [realization_scalars(r) for r in results]
+    paths = sorted({path for row in rows for path in row})
+    out = {}
+    for path in paths:
+        values = np.array([row[path] for row in rows if path in row])
+        out[path] = {"mean": float(values.mean()), "std": _std(values), "n": int(values.size)}
+    return out
+
+
+def _summaries(scene: Scene, plan_: Plan, store: Store, tasks: Sequence[Task]):
+    """The summary of a scene (:func:`summarize`) or of a sweep (each point's, and the
+    aggregates of every scalar per point), over what the store holds; None if nothing."""
+    done = store.done()
+    if not scene.is_sweep:
+        ok = [key for key, _, _ in tasks if key in done]
+        if not ok:
+            return None
+        failed = [seed for key, _, seed in tasks if key not in done]
+        return summarize(scene, plan_, read_results(store, ok), failed)
+    return summarize_sweep(scene, store)
+
+
+def summarize_sweep(scene: Scene, store: Store) -> dict[str, Any] | None:
+    """A sweep's summary from its store: for each point (``p000``...) its ``setting``, its
+    :func:`summarize` (``summary``, over the seeds that succeeded; ``failed_seeds`` named) and
+    ``scalars`` (:func:`aggregate_scalars`: mean, std and count of every scalar); ``sweep``
+    the swept keys and their values. None if no realization succeeded."""
+    done = store.done()
+    points: dict[str, Any] = {}
+    for point in scene.points:
+        keys = {seed: f"{point.name}_{realization_key(seed)}" for seed in scene.seeds}
+        ok = [keys[s] for s in scene.seeds if keys[s] in done]
+        failed = [s for s in scene.seeds if keys[s] not in done]
+        entry: dict[str, Any] = {"setting": dict(point.setting), "seeds": len(ok),
+                                 "failed_seeds": failed}  # fmt: skip
+        if ok:
+            results = read_results(store, ok)
+            entry["summary"] = summarize(point.scene, plan(point.scene), results, failed)
+            entry["scalars"] = aggregate_scalars(results)
+        points[point.name] = entry
+    if not any("summary" in entry for entry in points.values()):
+        return None
+    return {"sweep": {key: list(values) for key, values in scene.sweep}, "points": points,
+            "stages_run": ("sweep",)}  # fmt: skip
 
 
 # -- what a person runs or looks at: decks and figures -------------------------------------------

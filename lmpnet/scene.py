@@ -48,6 +48,18 @@ are derived from it. An example (every key but ``measure.quantities`` has a defa
     quantities = ["lengths", "pores", "modulus", "statistics"]
     rank = true               # rank the pooled distributions against the four laws
     initial = false           # also measure lengths and pores of the initial networks
+    collapsed = "exclude"     # exclude | keep: values <= collapsed_tolerance in the rankings
+    collapsed_tolerance = 1e-6  # collapsed bonds (length 0) and sliver pores
+
+    [sweep]                   # optional: every point of the grid is a scene of its own
+    "network.dl" = [0.2, 0.35]  # a dotted key (not set in its own section) and its values;
+                              # several keys: their grid, the first varying slowest
+
+A ``[sweep]`` runs every point of its grid (``itertools.product`` of the listed values) over the
+same seeds, into one store keyed by point and seed (``p000_seed_00000``); each point is checked
+like a scene of its own (:attr:`Scene.points`), and ``network.seed``, ``network.realizations``,
+``network.dim`` and ``measure.quantities`` cannot be swept. A list given to a scalar key
+outside ``[sweep]`` is refused with a pointer to it.
 
 The stiffness switch ``law.D``: ``"class"`` (default) keeps what the class sets: class II puts
 its ``stiffness_fraction`` of the edges at ``D = 1`` (stiffness ``k / l0``), the other classes
@@ -70,12 +82,13 @@ Bundled scenes (``lmpnet/scenes/*.toml``) load by name: ``load_scene("quick")``.
 from __future__ import annotations
 
 import inspect
+import itertools
 import json
 import math
 import re
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field, fields, replace
 from importlib import resources
 from pathlib import Path
 from types import MappingProxyType
@@ -105,8 +118,9 @@ except ModuleNotFoundError:  # pragma: no cover - Python 3.10
 
 __all__ = [
     "MEASURES", "STAGES", "EngineSection", "FailureSection", "LawSection", "MeasureSection",
-    "NetworkSection", "Plan", "Scene", "ShearSection", "build_network", "bundled_scenes",
-    "class_parameters", "describe_bundled", "load_scene", "plan", "run_realization", "schema",
+    "NetworkSection", "Plan", "Scene", "ShearSection", "SweepPoint", "build_network",
+    "bundled_scenes", "class_parameters", "describe_bundled", "load_scene", "plan",
+    "run_realization", "schema",
 ]  # fmt: skip
 
 # -- what a declared field accepts ---------------------------------------------------------------
@@ -171,7 +185,11 @@ class Check:
                 return tuple(str(v) for v in value)
         elif self._accepts(value):
             return float(value) if self.kind in ("number", "number_or") else value
-        raise ParameterError(f"{key} = {value!r}: expected {self.allowed()}")
+        hint = ""
+        if isinstance(value, list) and self.kind in _SCALAR_KINDS and not key.endswith("]"):
+            hint = (f" (one value; to run several, list them in [sweep]: \"{key}\" = "
+                    f"{_toml(value)})")  # fmt: skip
+        raise ParameterError(f"{key} = {value!r}: expected {self.allowed()}{hint}")
 
     def _accepts(self, value) -> bool:
         if self.kind == "choice":
@@ -182,6 +200,9 @@ class Check:
             return False
         low = self.lo is not None and (value <= self.lo if self.lo_open else value < self.lo)
         return math.isfinite(value) and not low
+
+
+_SCALAR_KINDS = ("choice", "number", "number_or", "integer", "bool", "text")
 
 
 def _field(default, check: Check, doc: str):
@@ -496,6 +517,15 @@ MEASURES: Mapping[str, Measure] = MappingProxyType({
 """The measurements a scene can ask for (``measure.quantities``), and what each needs."""
 
 
+COLLAPSED_RULES = ("exclude", "keep")
+COLLAPSED_TOLERANCE = 1e-6
+"""Values at or below this (bond lengths over l_tri, stretches, pore areas over A0) are
+collapsed: two nodes pulled onto one point by zero-rest-length springs (class IV has hundreds),
+or a sliver pore between them. A point mass at 0 is no part of any of the four laws (exact zeros
+rule out the lognormal; ties at the minimum make the Anderson-Darling statistics infinite), so
+by default the rankings leave them out and say how many (figures/RESULTS.md does the same)."""
+
+
 @dataclass(frozen=True)
 class MeasureSection:
     """``[measure]``: what is measured (``quantities``, required), and how."""
@@ -503,6 +533,10 @@ class MeasureSection:
     quantities: tuple[str, ...] = _field((), Check("names", tuple(MEASURES)), "measurements")
     rank: bool = _field(True, Check("bool"), "rank pooled lengths, stretches, pores (four laws)")
     initial: bool = _field(False, Check("bool"), "also lengths and pores of the initial network")
+    collapsed: str = _field("exclude", Check("choice", COLLAPSED_RULES),
+                            "rankings: exclude values <= collapsed_tolerance, or keep them")
+    collapsed_tolerance: float = _field(COLLAPSED_TOLERANCE, Check("number", lo=0.0),
+                                        "what is collapsed: a length, stretch or pore area <= this")
 
 
 SECTIONS = {"network": NetworkSection, "law": LawSection, "engine": EngineSection,
@@ -532,11 +566,19 @@ class Scene:
     measure: MeasureSection
     name: str | None = field(default=None, compare=False)
     source: str = field(default="", compare=False, repr=False)
+    sweep: tuple[tuple[str, tuple], ...] = ()
+    points: tuple[SweepPoint, ...] = field(default=(), compare=False, repr=False)
 
     @classmethod
     def from_dict(cls, data: Mapping, name: str | None = None, source: str = "") -> Scene:
-        """Validate ``data`` (a parsed TOML document) and return the scene."""
-        _unknown("", data, list(SECTIONS))
+        """Validate ``data`` (a parsed TOML document) and return the scene.
+
+        With a ``[sweep]`` table, every point of the grid is validated as a scene of its own
+        (:attr:`points`); the returned scene's sections are those of the first point.
+        """
+        _unknown("", data, [*SECTIONS, "sweep"])
+        if "sweep" in data:
+            return cls._from_sweep(data, name, source)
         tables = {key: _table(key, data.get(key, {})) for key in SECTIONS}
         law = LawSection(**_checked(LawSection, tables["law"], "law"))
         scene = cls(
@@ -555,6 +597,34 @@ class Scene:
                                  f"of {_names(tuple(MEASURES))}")  # fmt: skip
         _check_together(scene)
         return scene
+
+    @classmethod
+    def _from_sweep(cls, data: Mapping, name: str | None, source: str) -> Scene:
+        axes = _parse_sweep(data["sweep"])
+        base = {key: _table(key, value) for key, value in data.items() if key != "sweep"}
+        for key, _ in axes:
+            section, _, name_ = key.partition(".")
+            if name_ in base.get(section, {}):
+                raise ParameterError(f"{key} is set in [{section}] and swept in [sweep]: keep "
+                                     "one of the two")  # fmt: skip
+        points = []
+        for index, values in enumerate(itertools.product(*(v for _, v in axes))):
+            setting = dict(zip((key for key, _ in axes), values, strict=True))
+            tables = {key: dict(table) for key, table in base.items()}
+            for key, value in setting.items():
+                section, _, name_ = key.partition(".")
+                tables.setdefault(section, {})[name_] = value
+            try:
+                scene = cls.from_dict(tables, name=name)
+            except ParameterError as error:
+                raise ParameterError(f"sweep point {_setting_text(setting)}: {error}") from error
+            points.append(SweepPoint(index, MappingProxyType(setting), scene))
+        return replace(points[0].scene, name=name, source=source, sweep=axes, points=tuple(points))
+
+    @property
+    def is_sweep(self) -> bool:
+        """The scene has a ``[sweep]``: its realizations are :attr:`points` times seeds."""
+        return bool(self.sweep)
 
     @property
     def seeds(self) -> range:
@@ -619,14 +689,93 @@ class Scene:
             del out["bending"]
         elif self.bending.pairs != "straight":
             del out["bending"]["max_deviation"]
+        if self.sweep:  # the first point's settings, but the swept ones, which [sweep] lists
+            for key, _ in self.sweep:
+                section, _, name = key.partition(".")
+                out.get(section, {}).pop(name, None)
+            out["sweep"] = {key: list(values) for key, values in self.sweep}
         return out
 
     def to_toml(self) -> str:
         """The scene as TOML, every setting explicit: ``load_scene(s.to_toml()) == s``."""
         lines = []
         for section, table in self.to_dict().items():
-            lines += [f"[{section}]", *(f"{k} = {_toml(v)}" for k, v in table.items()), ""]
+            lines += [f"[{section}]", *(f"{json.dumps(k) if '.' in k else k} = {_toml(v)}"
+                                        for k, v in table.items()), ""]  # fmt: skip
         return "\n".join(lines)
+
+
+@dataclass(frozen=True)
+class SweepPoint:
+    """One point of a sweep's grid: its place, the swept keys' values, and its own scene.
+
+    Attributes:
+        index: its place in the grid (the first key varies slowest, as ``itertools.product``).
+        setting: ``{dotted key: value}`` of every swept key at this point, as the scene gives it.
+        scene: the scene of this point (no sweep), validated like any scene.
+    """
+
+    index: int
+    setting: Mapping[str, Any]
+    scene: Scene
+
+    @property
+    def label(self) -> str:
+        """``network.delete_fraction = 0.1, law.name = 'quartic'``."""
+        return _setting_text(self.setting)
+
+    @property
+    def name(self) -> str:
+        """The point's part of its realizations' keys: ``p003``."""
+        return f"p{self.index:03d}"
+
+
+_NOT_SWEPT = {
+    "network.seed": "every point runs the same seeds (network.seed, network.realizations)",
+    "network.realizations": "every point runs the same seeds (network.seed, network.realizations)",
+    "network.dim": "the dimension decides which keys a scene has: use one scene per dimension",
+    "measure.quantities": "every point measures the same quantities, to compare them",
+}  # fmt: skip
+
+
+def _setting_text(setting: Mapping[str, Any]) -> str:
+    return ", ".join(f"{key} = {value!r}" for key, value in setting.items())
+
+
+def _parse_sweep(value) -> tuple[tuple[str, tuple], ...]:
+    """``[sweep]`` as ``((dotted key, values), ...)``: quoted dotted keys
+    (``"network.delete_fraction" = [...]``) and TOML's own dotted keys (``network.x = [...]``,
+    read as a nested table) alike."""
+    flat: dict[str, Any] = {}
+
+    def walk(prefix: str, table: Mapping) -> None:
+        for key, item in table.items():
+            path = f"{prefix}.{key}" if prefix else key
+            if isinstance(item, dict):
+                walk(path, item)
+            else:
+                flat[path] = item
+
+    walk("", _table("sweep", value))
+    if not flat:
+        raise ParameterError('[sweep] is empty: expected dotted keys and their values, e.g. '
+                             '"network.delete_fraction" = [0.1, 0.2]')  # fmt: skip
+    axes = []
+    for key, values in flat.items():
+        section, _, name = key.partition(".")
+        if section not in SECTIONS or not name or "." in name:
+            raise ParameterError(f"sweep key {key!r}: expected a scene key 'section.name' with "
+                                 f"the section one of {', '.join(SECTIONS)} (e.g. "
+                                 '"network.delete_fraction")')  # fmt: skip
+        if key in _NOT_SWEPT:
+            raise ParameterError(f"sweep key {key!r} cannot be swept: {_NOT_SWEPT[key]}")
+        if not isinstance(values, list) or not values:
+            raise ParameterError(f'sweep."{key}" = {values!r}: expected a non-empty list of the '
+                                 "values to run")  # fmt: skip
+        if len({json.dumps(v) for v in values}) != len(values):
+            raise ParameterError(f'sweep."{key}" = {values!r} repeats a value')
+        axes.append((key, tuple(values)))
+    return tuple(axes)
 
 
 def _toml(value) -> str:
@@ -982,7 +1131,7 @@ def _relax(scene, plan_, seed, state):
     r = state["relaxed"] = relax(state["network"], law, engine, **plan_.relax_options)
     out = {**_record(r), "positions": r.positions, "evaluations": r.evaluations,
            "stop_reason": r.stop_reason, "timings": dict(r.timings), "options": dict(r.options),
-           "log": r.log}  # fmt: skip
+           "log": r.log, "law": r.law, "engine": r.engine, "ftol": r.ftol}  # fmt: skip
     if plan_.needs_per_bond_output:
         out["bond_forces"] = r.bond_forces
     return out

@@ -522,6 +522,7 @@ class Store:
         provenance: Mapping[str, Any] | None = None,
         *,
         exist_ok: bool = False,
+        same_scene=None,
     ) -> Store:
         """Make a store for a run of ``scene_text``, or (``exist_ok``) open the existing one.
 
@@ -531,6 +532,10 @@ class Store:
             provenance: what the run wants recorded (seeds, engine settings...), added to
                 :func:`environment` (its keys win).
             exist_ok: open an existing store of the same scene (to resume) instead of raising.
+            same_scene: ``f(stored_text) -> bool``: whether the stored scene text is the same
+                scene as ``scene_text`` although the texts differ (``lmpnet.run`` compares the
+                parsed scenes: a comment or a reordered key is the same scene). Default: the
+                texts must be equal.
 
         Raises:
             FileExistsError: the store exists and ``exist_ok`` is False.
@@ -566,7 +571,7 @@ class Store:
             raise FileExistsError(f"a store exists at {path} (pass exist_ok=True to resume it)")
         store = cls(path)
         store.repaired += moved
-        if store.scene_text != scene_text:
+        if store.scene_text != scene_text and not (same_scene and same_scene(store.scene_text)):
             raise ValueError(
                 f"the store at {path} holds another scene; resuming would mix runs "
                 "(use another path)"
@@ -685,7 +690,7 @@ class Store:
                 continue
             info = {name: attrs.pop(name) for name in _INFO if name in attrs}
             del info["key"], info["status"]
-            return Realization(key, status, arrays, attrs, info)
+            return Realization(key, status, arrays, attrs, info, self.scene_text)
         raise KeyError(f"{key!r} vanished from the store at {self.path} while being read")
 
     @property

@@ -296,7 +296,7 @@ def _dies_on_seed_1(text: str, seed: int):
 
 
 def test_a_worker_that_dies_fails_only_its_own_realization():
-    outcomes = dict(lmpnet.run._in_pool("", [0, 1, 2, 3, 4], 2, task=_dies_on_seed_1))
+    outcomes = dict(lmpnet.run._in_pool([(s, "", s) for s in range(5)], 2, task=_dies_on_seed_1))
     assert sorted(outcomes) == [0, 1, 2, 3, 4]
     status, info, _ = outcomes[1]
     assert status == "failed" and info["error_type"] == "BrokenProcessPool"

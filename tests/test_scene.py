@@ -36,6 +36,7 @@ from lmpnet.records import stage_network
 from lmpnet.relaxation import STARTS
 from lmpnet.run import summarize
 from lmpnet.scene import (
+    COLLAPSED_RULES,
     MEASURES,
     STAGES,
     build_network,
@@ -224,7 +225,7 @@ def test_the_string_keys_are_those_expected():
                 "engine.line", "engine.bond_style", "engine.start", "shear.average",
                 "failure.mode", "failure.until", "law.k", "law.rest_length", "bending.pairs",
                 "bending.rest", "network.boundary_at",
-                "measure.quantities"}  # fmt: skip
+                "measure.quantities", "measure.collapsed"}  # fmt: skip
     assert set(STRING_KEYS) == expected
 
 
@@ -268,7 +269,7 @@ def test_injection_through_numbers_and_keys_fails(no_lammps, text, key):
 FIXED_NAMES = {*CLASSES, *LAWS, "class", "l0", "1", "lammps", "reference", *MIN_STYLES,
                *LINE_SEARCHES, *(s for styles in LAMMPS_STYLES.values() for s in styles),
                *AVERAGES, *MEASURES, *STARTS, *MODES, *UNTIL, *PAIRS,
-               *BOUNDARY_AT, "initial", "straight"}  # fmt: skip
+               *BOUNDARY_AT, "initial", "straight", *COLLAPSED_RULES}  # fmt: skip
 
 
 def _strings(value):
