@@ -473,7 +473,7 @@ class Network:
 
     # -- export ------------------------------------------------------------------------------
 
-    def to_networkx(self, positions: np.ndarray | None = None):
+    def to_networkx(self, positions: np.ndarray | None = None, plain: bool = False):
         """The network as a ``networkx.Graph``.
 
         Nodes carry ``pos`` (a tuple of ``d`` coordinates) and ``boundary`` (held nodes also
@@ -481,11 +481,21 @@ class Network:
         ``l0``, ``rest_length``, ``stiffness_disorder``, ``index`` (the edge's row in
         ``edges``) and, periodic, ``image`` (its cell shift); the graph carries ``kind``,
         ``seed``, ``cell`` and, periodic, ``tilt``. Angles are not exported.
-        :meth:`from_networkx` reads it back.
+        :meth:`from_networkx` reads it back. With ``positions`` (e.g. a relaxed state's), the
+        nodes are there and every edge also carries ``length``, its length at ``positions``.
+
+        ``plain=True``: only numbers, booleans and text, which every graph format can hold
+        (``networkx.write_graphml``, GEXF): ``x``, ``y`` (``z``) instead of ``pos``,
+        ``held_x``... instead of ``held_at``, ``image_x``... instead of ``image``, the graph's
+        ``cell_0``... instead of ``cell``, and no ``seed`` when it is None. Read such a graph
+        back with ``Network.from_networkx(graph, pos={v: (d["x"], d["y"]) for v, d in
+        graph.nodes(data=True)})``.
         """
         import networkx as nx
 
         x = self.positions if positions is None else self.check_positions(positions)
+        if plain:
+            return self._plain_graph(self.to_networkx(positions))
         tilt = {"tilt": self.tilt} if self.periodic else {}
         graph = nx.Graph(kind=self.kind, seed=self.seed, cell=self.cell, **tilt)
         held_at = {}
@@ -507,6 +517,29 @@ class Network:
                 stiffness_disorder=bool(self.stiffness_disorder[b]),
                 **image,
             )
+        if positions is not None:  # the lengths at these positions (a relaxed state's)
+            lengths = self.lengths(x).tolist()
+            for b, (i, j) in enumerate(self.edges.tolist()):
+                graph.edges[i, j]["length"] = lengths[b]
+        return graph
+
+    @staticmethod
+    def _plain_graph(graph):
+        axes = "xyz"
+
+        def spread(data: dict, name: str, prefix: str, names=axes) -> None:
+            value = data.pop(name, None)
+            if value is not None:
+                data.update({f"{prefix}{names[a]}": v for a, v in enumerate(value)})
+
+        for _, data in graph.nodes(data=True):
+            spread(data, "pos", "")
+            spread(data, "held_at", "held_")
+        for _, _, data in graph.edges(data=True):
+            spread(data, "image", "image_")
+        spread(graph.graph, "cell", "cell_", names="0123456")
+        if graph.graph.get("seed") is None:
+            graph.graph.pop("seed", None)
         return graph
 
     @classmethod

@@ -873,8 +873,8 @@ def summarize_sweep(scene: Scene, store: Store) -> dict[str, Any] | None:
         points[point.name] = entry
     if not any("summary" in entry for entry in points.values()):
         return None
-    return {"sweep": {key: list(values) for key, values in scene.sweep}, "points": points,
-            "stages_run": ("sweep",)}  # fmt: skip
+    return {"sweep": {key: list(values) for key, values in scene.sweep if key != "extra"},
+            "points": points, "stages_run": ("sweep",)}  # fmt: skip
 
 
 # -- what a person runs or looks at: decks and figures -------------------------------------------
@@ -1067,11 +1067,14 @@ def draw_figures(store: Store | str | os.PathLike, folder: str | os.PathLike) ->
         ParameterError: the store holds no successful realization.
     """
     from matplotlib.figure import Figure
+    from matplotlib.ticker import MaxNLocator
 
     from lmpnet import plot
     from lmpnet.records import stage_network
 
     store = store if isinstance(store, Store) else Store(store)
+    if _scene_of(store.scene_text).is_sweep:
+        return _draw_sweep(store, Path(folder))
     results = read_results(store)
     if not results:
         raise ParameterError(f"the store at {store.path} holds no successful realization")
@@ -1119,9 +1122,18 @@ def draw_figures(store: Store | str | os.PathLike, folder: str | os.PathLike) ->
         plot.histogram(ax, lengths, xlabel="bond length / l_tri")
         save(fig, "lengths.png")
     if "stretches.png" in wanted and relaxed and all(np.all(n.l0 > 0) for n in networks):
+        # A bond between two held nodes does not relax: held where it is (class IV, or
+        # boundary_at = "perturbed") its stretch is exactly 1, the spike at 1; drawn apart.
+        held = np.concatenate([n.boundary[n.edges].all(axis=1) for n in networks])
+        stretch = np.concatenate([analysis.stretches(n, x) for n, x in pairs])
+        series = {f"interior bonds ({int((~held).sum())})": stretch[~held]}
+        if held.any():
+            series[f"held ring: both ends held, not relaxed ({int(held.sum())})"] = stretch[held]
         fig, ax = axes()
-        plot.histogram(ax, np.concatenate([analysis.stretches(n, x) for n, x in pairs]),
-                       xlabel="stretch l1 / l0")  # fmt: skip
+        plot.histogram(ax, series, density=False, xlabel="stretch l1 / l0")
+        ax.set_ylabel("bonds")
+        fig.text(0.01, -0.02, "A bond between two held nodes keeps the length the boundary gives "
+                 "it; held where it was built, its stretch is exactly 1.", fontsize="small")
         save(fig, "stretches.png")
     if "qq_lengths.png" in wanted and relaxed and _rankable(lengths["relaxed"]):
         fig, ax = axes(size=(6.4, 6.4))
@@ -1152,6 +1164,7 @@ def draw_figures(store: Store | str | os.PathLike, folder: str | os.PathLike) ->
         ax.plot(seeds, ratio, "o", label="realization")
         ax.axhline(ratio.mean(), color="k", lw=0.8, ls="--", label=f"mean {ratio.mean():.4g}")
         ax.set_xlabel("seed")
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))  # seeds are integers
         ax.set_ylabel("shear modulus mu / mu0")
         ax.legend(frameon=False)
         save(fig, "modulus.png")
@@ -1169,4 +1182,83 @@ def draw_figures(store: Store | str | os.PathLike, folder: str | os.PathLike) ->
         plot.failure(ax, [r["failure"] for r in results], [f"seed {r['seed']}" for r in results],
                      mode=_scene_of(store.scene_text).failure.mode)  # fmt: skip
         save(fig, "failure.png")
+    return written
+
+
+def _numeric(values) -> bool:
+    return all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
+
+
+def _draw_sweep(store: Store, folder: Path) -> list[Path]:
+    """A sweep store's figures: ``sweep_<measure>.png``, the measure's headline scalar
+    (:data:`_HEADLINE`) against the first numeric swept key, mean +- std over the seeds, one
+    line per value of the other swept keys; each point's seed count and failed seeds said."""
+    from matplotlib.figure import Figure
+
+    scene = _scene_of(store.scene_text)
+    done = store.done()
+    axes_keys = [key for key, _ in scene.sweep if key != "extra"]
+    numeric = [key for key, values in scene.sweep if key != "extra" and _numeric(values)]
+    x_key = numeric[0] if numeric else None
+    others = [key for key in axes_keys if key != x_key]
+    rows = []
+    for point in scene.points:
+        keys = [f"{point.name}_{realization_key(seed)}" for seed in scene.seeds]
+        ok = [key for key in keys if key in done]
+        failed = [seed for seed, key in zip(scene.seeds, keys, strict=True) if key not in done]
+        scalars = aggregate_scalars(read_results(store, ok)) if ok else {}
+        rows.append((point, scalars, len(ok), failed))
+    if not any(n for _, _, n, _ in rows):
+        raise ParameterError(f"the store at {store.path} holds no successful realization")
+    name = store.provenance.get("scene_name") or store.path.stem
+    folder.mkdir(parents=True, exist_ok=True)
+    written = []
+    for measure in scene.measure.quantities:
+        if measure not in _HEADLINE:
+            continue
+        path, label = _HEADLINE[measure]
+        fig = Figure(figsize=(6.4, 4.8))
+        ax = fig.subplots()
+        series: dict[tuple, list] = {}
+        for point, scalars, n, failed in rows:
+            if x_key is not None and x_key not in point.setting:  # an extra point: a level
+                value = scalars.get(path)
+                if value is not None:
+                    line = ax.axhline(value["mean"], ls="--", lw=1,
+                                      label=f"{point.label} ({n} seeds)")  # fmt: skip
+                    if np.isfinite(value["std"]):
+                        ax.axhspan(value["mean"] - value["std"], value["mean"] + value["std"],
+                                   color=line.get_color(), alpha=0.15)  # fmt: skip
+                continue
+            group = tuple(point.setting.get(key) for key in others)
+            series.setdefault(group, []).append((point, scalars.get(path), n, failed))
+        notes = []
+        for group, items in series.items():
+            xs, means, stds = [], [], []
+            for i, (point, value, n, failed) in enumerate(items):
+                if value is None:
+                    continue
+                xs.append(float(point.setting[x_key]) if x_key else i)
+                means.append(value["mean"])
+                stds.append(0.0 if not np.isfinite(value["std"]) else value["std"])
+                if failed:
+                    notes.append(f"{point.label}: {n} seeds (seeds {', '.join(map(str, failed))} "
+                                 "failed)")  # fmt: skip
+            text = ", ".join(f"{key} = {v!r}" for key, v in zip(others, group, strict=True))
+            ax.errorbar(xs, means, yerr=stds, marker="o", capsize=3, label=text or None)
+            if x_key is None:
+                ax.set_xticks(range(len(items)), [item[0].label for item in items],
+                              rotation=30, ha="right", fontsize="small")  # fmt: skip
+        ax.set_xlabel(x_key or "sweep point")
+        ax.set_ylabel(f"{label} ({path})")
+        n_seeds = len(scene.seeds)
+        ax.set_title(f"{name}: class {scene.network.kind}, mean +- std over {n_seeds} seeds "
+                     "per point", fontsize="medium")  # fmt: skip
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(frameon=False, fontsize="small")
+        if notes:
+            fig.text(0.01, -0.02, "; ".join(notes), fontsize="small", wrap=True)
+        filename = f"sweep_{measure}.png"
+        fig.savefig(folder / filename, dpi=150, bbox_inches="tight")
+        written.append(folder / filename)
     return written

@@ -600,16 +600,19 @@ class Scene:
 
     @classmethod
     def _from_sweep(cls, data: Mapping, name: str | None, source: str) -> Scene:
-        axes = _parse_sweep(data["sweep"])
+        sweep = _parse_sweep(data["sweep"])
+        axes = [(key, values) for key, values in sweep if key != "extra"]
+        extras = [dict(values) for key, values in sweep if key == "extra"]
         base = {key: _table(key, value) for key, value in data.items() if key != "sweep"}
-        for key, _ in axes:
+        for key, _ in axes:  # an extra point may override what the sections say
             section, _, name_ = key.partition(".")
             if name_ in base.get(section, {}):
                 raise ParameterError(f"{key} is set in [{section}] and swept in [sweep]: keep "
                                      "one of the two")  # fmt: skip
+        grid = [dict(zip((key for key, _ in axes), values, strict=True))
+                for values in itertools.product(*(v for _, v in axes))] if axes else []
         points = []
-        for index, values in enumerate(itertools.product(*(v for _, v in axes))):
-            setting = dict(zip((key for key, _ in axes), values, strict=True))
+        for index, setting in enumerate(grid + extras):
             tables = {key: dict(table) for key, table in base.items()}
             for key, value in setting.items():
                 section, _, name_ = key.partition(".")
@@ -618,8 +621,10 @@ class Scene:
                 scene = cls.from_dict(tables, name=name)
             except ParameterError as error:
                 raise ParameterError(f"sweep point {_setting_text(setting)}: {error}") from error
-            points.append(SweepPoint(index, MappingProxyType(setting), scene))
-        return replace(points[0].scene, name=name, source=source, sweep=axes, points=tuple(points))
+            points.append(SweepPoint(index, MappingProxyType(setting), scene,
+                                     extra=index >= len(grid)))  # fmt: skip
+        return replace(points[0].scene, name=name, source=source, sweep=sweep,
+                       points=tuple(points))  # fmt: skip
 
     @property
     def is_sweep(self) -> bool:
@@ -672,8 +677,9 @@ class Scene:
         """Every setting, defaults filled in, as plain TOML values (no None)."""
         net = self.network
         what = {"kind": net.kind} if net.source is None else net.source.given()
+        params = {name: value for name, value in net.params.items() if value is not None}
         out = {"network": {**what, **({"dim": 3} if net.dim == 3 else {}), "seed": net.seed,
-                           "realizations": net.realizations, **net.params}}  # fmt: skip
+                           "realizations": net.realizations, **params}}  # fmt: skip
         if net.source is not None:
             out["network"].pop("periodic", None)  # said by network.boundary
         for section in ("law", "engine", "shear", "bending", "failure", "measure"):
@@ -692,9 +698,28 @@ class Scene:
         if self.sweep:  # the first point's settings, but the swept ones, which [sweep] lists
             for key, _ in self.sweep:
                 section, _, name = key.partition(".")
-                out.get(section, {}).pop(name, None)
-            out["sweep"] = {key: list(values) for key, values in self.sweep}
+                if key != "extra":
+                    out.get(section, {}).pop(name, None)
+            missing = object()
+            for point in self.points[1:]:  # a default an extra point does not share: unsaid
+                if not point.extra:
+                    continue
+                theirs = point.scene.to_dict()
+                for section, table in out.items():
+                    for name in list(table):
+                        if (f"{section}.{name}" not in point.setting
+                                and theirs.get(section, {}).get(name, missing) != table[name]):
+                            del table[name]
+            out["sweep"] = {key: list(values) for key, values in self.sweep if key != "extra"}
         return out
+
+    def _extra_toml(self) -> list[str]:
+        lines = []
+        for key, values in self.sweep:
+            if key == "extra":
+                lines += ["[[sweep.extra]]", *(f"{json.dumps(k)} = {_toml(v)}" for k, v in values),
+                          ""]  # fmt: skip
+        return lines
 
     def to_toml(self) -> str:
         """The scene as TOML, every setting explicit: ``load_scene(s.to_toml()) == s``."""
@@ -702,7 +727,7 @@ class Scene:
         for section, table in self.to_dict().items():
             lines += [f"[{section}]", *(f"{json.dumps(k) if '.' in k else k} = {_toml(v)}"
                                         for k, v in table.items()), ""]  # fmt: skip
-        return "\n".join(lines)
+        return "\n".join(lines + self._extra_toml())
 
 
 @dataclass(frozen=True)
@@ -713,11 +738,13 @@ class SweepPoint:
         index: its place in the grid (the first key varies slowest, as ``itertools.product``).
         setting: ``{dotted key: value}`` of every swept key at this point, as the scene gives it.
         scene: the scene of this point (no sweep), validated like any scene.
+        extra: a point beside the grid (``[[sweep.extra]]``).
     """
 
     index: int
     setting: Mapping[str, Any]
     scene: Scene
+    extra: bool = False
 
     @property
     def label(self) -> str:
@@ -756,8 +783,10 @@ def _parse_sweep(value) -> tuple[tuple[str, tuple], ...]:
             else:
                 flat[path] = item
 
-    walk("", _table("sweep", value))
-    if not flat:
+    table = dict(_table("sweep", value))
+    extra = table.pop("extra", [])
+    walk("", table)
+    if not flat and not extra:
         raise ParameterError('[sweep] is empty: expected dotted keys and their values, e.g. '
                              '"network.delete_fraction" = [0.1, 0.2]')  # fmt: skip
     axes = []
@@ -775,7 +804,23 @@ def _parse_sweep(value) -> tuple[tuple[str, tuple], ...]:
         if len({json.dumps(v) for v in values}) != len(values):
             raise ParameterError(f'sweep."{key}" = {values!r} repeats a value')
         axes.append((key, tuple(values)))
-    return tuple(axes)
+    if not isinstance(extra, list) or not all(isinstance(t, dict) and t for t in extra):
+        raise ParameterError(f"sweep.extra = {extra!r}: expected [[sweep.extra]] tables, each "
+                             'a point beside the grid (e.g. "network.kind" = "IV")')  # fmt: skip
+    extras = []
+    for i, point in enumerate(extra):
+        flat = {}
+        walk("", point)
+        for key, item in flat.items():
+            section, _, name = key.partition(".")
+            if section not in SECTIONS or not name or "." in name or key in _NOT_SWEPT:
+                raise ParameterError(f"sweep.extra[{i}] key {key!r}: expected a scene key "
+                                     "'section.name' that can be swept")  # fmt: skip
+            if isinstance(item, list) and key != "shear.gammas":
+                raise ParameterError(f'sweep.extra[{i}]."{key}" = {item!r}: an extra point '
+                                     "has one value per key")  # fmt: skip
+        extras.append(("extra", tuple(flat.items())))
+    return tuple(axes) + tuple(extras)
 
 
 def _toml(value) -> str:

@@ -236,15 +236,24 @@ def topological_disorder(
                         protect_boundary=protect_boundary)  # fmt: skip
 
 
+PAPER_NODES, PAPER_SIDE = 2696, 49.0
+"""Class IV of the paper: 2696 nodes in a 49 x 49 square (its node density, 1.12 per l_tri^2)."""
+
+
 def nearest_neighbour(
     seed: int,
     n_nodes: int = 2696,
-    side: float = 49.0,
+    side: float | None = None,
     neighbors: int = 4,
     boundary_layer: float = 1.0,
     periodic: bool = False,
 ) -> Network:
     """Class IV: ``n_nodes`` uniform in a square of ``side``, each joined to its nearest neighbours.
+
+    ``side`` defaults to the paper's node density, 2696 nodes in a 49 x 49 square:
+    ``side = sqrt(n_nodes / (2696 / 49^2))`` (49 at the default ``n_nodes``), so a network of
+    another size given by ``n_nodes`` alone has the paper's density, and its mean bond length
+    stays near the paper's; ``params["side"]`` holds the side used.
 
     Mutual pairs are merged, only the largest connected component is kept (node order preserved),
     and nodes within ``boundary_layer`` of the square's edges are the boundary. ``params`` keeps
@@ -255,6 +264,8 @@ def nearest_neighbour(
     seed = check_seed(seed)
     check_parameter("neighbors", neighbors, lo=1, integer=True)
     check_parameter("n_nodes", n_nodes, lo=neighbors + 1, integer=True)
+    if side is None:
+        side = PAPER_SIDE * float(np.sqrt(n_nodes / PAPER_NODES))  # the paper's node density
     check_parameter("side", side, lo=0.0, lo_open=True)
     check_parameter("boundary_layer", boundary_layer, lo=0.0, hi=side / 2, lo_open=True)
     rng = np.random.default_rng(seed)
