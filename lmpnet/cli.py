@@ -313,8 +313,10 @@ def main(argv: list[str] | None = None) -> int:
         return 2 if isinstance(error, FileNotFoundError) else 1
     except KeyboardInterrupt as error:
         if args.command == "run":
-            said = str(error) or ("interrupted before any realization ran; the store, if made, "
-                                  "keeps what it had: the same command resumes it")
+            said = str(error) or (
+                "interrupted before any realization ran; the store, if made, "
+                "keeps what it had: the same command resumes it"
+            )
             print(f"\nlmpnet run: {said}", file=sys.stderr)  # one line, no traceback
         return 130
 

@@ -379,15 +379,19 @@ class Realization:
     def _scene_relaxed(self) -> Relaxed:
         stages = self.mapping()
         if "generate" not in stages:
-            raise KeyError(f"realization {self.key!r} has a relax stage but no generate stage "
-                           f"(has {self.groups}): no network to put its positions on")
+            raise KeyError(
+                f"realization {self.key!r} has a relax stage but no generate stage "
+                f"(has {self.groups}): no network to put its positions on"
+            )
         network = stage_network(stages["generate"])
         relax = stages["relax"]
         law, engine, ftol = relax.get("law"), relax.get("engine"), relax.get("ftol")
         if law is None:  # written before the relax stage recorded them: the store's scene
             if self.scene_text is None:
-                raise KeyError(f"realization {self.key!r}: its relax stage does not say which "
-                               "law it relaxed (read it with Store.read_realization)")
+                raise KeyError(
+                    f"realization {self.key!r}: its relax stage does not say which "
+                    "law it relaxed (read it with Store.read_realization)"
+                )
             from lmpnet.scene import load_scene
 
             scene = load_scene(self.scene_text)

@@ -217,7 +217,8 @@ def test_failed_seeds_are_named_beside_every_aggregate(tmp_path):
 
 def test_a_plain_script_without_a_main_guard_runs_workers(tmp_path):
     script = tmp_path / "study.py"
-    script.write_text(textwrap.dedent(f"""\
+    script.write_text(
+        textwrap.dedent(f"""\
         from lmpnet.run import run_scene
         from lmpnet.scene import load_scene
         from lmpnet.sweep import modulus_sweep
@@ -229,7 +230,8 @@ def test_a_plain_script_without_a_main_guard_runs_workers(tmp_path):
         report = run_scene(load_scene({SWEEP!r}), {str(tmp_path / "s.h5")!r}, processes=2,
                            progress=False)
         print("run", report.ok, report.runner)
-        """))
+        """)
+    )
     out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
                          timeout=300, cwd=tmp_path)  # fmt: skip
     assert out.returncode == 0, out.stderr
@@ -319,22 +321,26 @@ def test_no_resume_moves_the_old_store_aside_and_starts_afresh(tmp_path):
     fresh = run_scene(other, path, processes=1, progress=False, resume=False)
     assert fresh.computed == ("seed_00000",) and fresh.replaced is not None
     old = Path(fresh.replaced)
-    assert old.name.startswith("r.h5.replaced-") and Store(old).done() == {"seed_00000",
-                                                                           "seed_00001"}
+    assert old.name.startswith("r.h5.replaced-") and Store(old).done() == {
+        "seed_00000",
+        "seed_00001",
+    }
     assert Store(path).done() == {"seed_00000"}
     assert f"was moved to {old}" in fresh.text()
 
 
 def _interrupted_run(tmp_path, wait_for_a_realization: bool):
     scene_file = tmp_path / "slow.toml"
-    scene_file.write_text(textwrap.dedent("""\
+    scene_file.write_text(
+        textwrap.dedent("""\
         [network]
         kind = "II"
         realizations = 8
 
         [measure]
         quantities = ["modulus"]
-        """))
+        """)
+    )
     path = tmp_path / "slow.h5"
     env = dict(os.environ)
     env.pop("LD_LIBRARY_PATH", None)
