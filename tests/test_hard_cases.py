@@ -394,7 +394,7 @@ def test_a_piece_without_boundary_is_refused_when_the_network_is_built():
         net.keep_edges(~np.isin(net.edges, island[:1]).any(axis=1))
     # Holding nothing in a connected network is refused too.
     with pytest.raises(lmpnet.NetworkError, match="no node is held"):
-        net.replace(boundary=np.zeros(net.n_nodes, dtype=bool))
+        net.replace(boundary=np.zeros(net.n_nodes, dtype=bool), held_positions=None)
     # Two pieces, each held by one node; releasing the second piece's node makes it floppy.
     two = lmpnet.Network(
         positions=[[0, 0], [1, 1], [5, 0], [6, 1]], edges=[[0, 1], [2, 3]],
