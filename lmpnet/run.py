@@ -255,7 +255,7 @@ class RunReport:
             + (f"{self.points} sweep points x " if self.points else "")
             + f"{len(self.seeds)} realization(s), seeds {self.seeds[0]}..{self.seeds[-1]}",
             f"ran on    {self.runner}",
-            f"computed  {len(self.computed)}: {' '.join(self.computed) or '-'}",
+            f"computed  {len(self.computed)}: {_keys_text(self.computed)}",
             f"skipped   {len(self.skipped)} (already in the store)",
             f"failed    {len(self.failed)}",
         ]
@@ -316,6 +316,13 @@ def _sweep_lines(summary: Mapping[str, Any]) -> list[str]:
         lines += [f"  {line}" for line in _summary_lines(entry["summary"])
                   if "best law" in line or "not ranked" in line]  # fmt: skip
     return lines
+
+
+def _keys_text(keys: Sequence[str]) -> str:
+    """The keys, or for more than 12 the first three and the last (a sweep has hundreds)."""
+    if len(keys) > 12:
+        return f"{' '.join(keys[:3])} ... {keys[-1]}"
+    return " ".join(keys) or "-"
 
 
 def _over(summary: Mapping[str, Any]) -> str:
