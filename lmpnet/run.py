@@ -1227,19 +1227,14 @@ def _draw_sweep(store: Store, folder: Path) -> list[Path]:
         fig = Figure(figsize=(6.4, 4.8))
         ax = fig.subplots()
         series: dict[tuple, list] = {}
+        levels = []
         for point, scalars, n, failed in rows:
             if x_key is not None and x_key not in point.setting:  # an extra point: a level
-                value = scalars.get(path)
-                if value is not None:
-                    line = ax.axhline(value["mean"], ls="--", lw=1,
-                                      label=f"{point.label} ({n} seeds)")  # fmt: skip
-                    if np.isfinite(value["std"]):
-                        ax.axhspan(value["mean"] - value["std"], value["mean"] + value["std"],
-                                   color=line.get_color(), alpha=0.15)  # fmt: skip
+                levels.append((point, scalars.get(path), n))
                 continue
             group = tuple(point.setting.get(key) for key in others)
             series.setdefault(group, []).append((point, scalars.get(path), n, failed))
-        notes = []
+        notes, colors = [], {}
         for group, items in series.items():
             xs, means, stds = [], [], []
             for i, (point, value, n, failed) in enumerate(items):
@@ -1252,10 +1247,20 @@ def _draw_sweep(store: Store, folder: Path) -> list[Path]:
                     notes.append(f"{point.label}: {n} seeds (seeds {', '.join(map(str, failed))} "
                                  "failed)")  # fmt: skip
             text = ", ".join(f"{key} = {v!r}" for key, v in zip(others, group, strict=True))
-            ax.errorbar(xs, means, yerr=stds, marker="o", capsize=3, label=text or None)
+            drawn = ax.errorbar(xs, means, yerr=stds, marker="o", capsize=3, label=text or None)
+            colors[group] = drawn.lines[0].get_color()
             if x_key is None:
                 ax.set_xticks(range(len(items)), [item[0].label for item in items],
                               rotation=30, ha="right", fontsize="small")  # fmt: skip
+        for point, value, n in levels:  # dashed, in the colour of the series it stands beside
+            if value is None:
+                continue
+            color = colors.get(tuple(point.setting.get(key) for key in others))
+            line = ax.axhline(value["mean"], ls="--", lw=1, color=color,
+                              label=f"{point.label} ({n} seeds, +- std shaded)")  # fmt: skip
+            if np.isfinite(value["std"]):
+                ax.axhspan(value["mean"] - value["std"], value["mean"] + value["std"],
+                           color=line.get_color(), alpha=0.15)  # fmt: skip
         ax.set_xlabel(x_key or "sweep point")
         ax.set_ylabel(f"{label} ({path})")
         n_seeds = len(scene.seeds)
