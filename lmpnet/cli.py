@@ -115,9 +115,10 @@ def _deck(args: argparse.Namespace) -> int:
             print(f"seed {seed}: no deck: {error}", file=sys.stderr)
             failed += 1
     print(f"wrote {len(written)} deck(s) into {Path(args.output)}/: "
-          f"{', '.join(p.name for p in written)}")  # fmt: skip
+          f"{', '.join(str(p.relative_to(args.output)) for p in written)}")  # fmt: skip
     _, notes = deck_protocol(scene)
-    print(f"the scene's protocol (also in {Path(args.output) / 'PROTOCOL.txt'}):")
+    where = Path(args.output) / ("p000" if scene.is_sweep else "") / "PROTOCOL.txt"
+    print(f"the scene's protocol (also in {where}{', one per point' if scene.is_sweep else ''}):")
     print("\n".join(f"  {line}" for line in notes))
     if written:
         try:
@@ -158,7 +159,9 @@ leaves a readable store, and the same command resumes it, computing only what is
 (failed realizations included). A failed realization is recorded with its error
 (lmpnet.store.Store(path).failures()) and the others go on. The same seeds give the same
 results bit for bit, however they are scheduled. SCENE is a TOML file or a bundled scene
-name (lmpnet scenes)."""
+name (lmpnet scenes). A scene with a [sweep] runs every point of its grid over the same seeds
+into the one store (keys p000_seed_00000...), summarized per point. Ctrl-C stops the workers,
+consolidates the store and says what it kept."""
 
 _DECK_EPILOG = """\
 examples:
@@ -181,8 +184,10 @@ examples:
 Drawn for what the store's scene measured, and nothing else: network.png (first realization,
 coloured by stretch) always; lengths.png and qq_lengths.png (against the four laws, best
 marked) for lengths; stretches.png; pores.png, qq_pores.png; degrees.png (also lengths.png and
-degrees.png for statistics); modulus.png; stress_strain.png; failure.png. A scene that
-measures "figures" gets them from `lmpnet run` itself, into RESULTS_figures/."""
+degrees.png for statistics); modulus.png; stress_strain.png; failure.png. A sweep's store
+gets sweep_<measure>.png: the measured quantity against the swept parameter, mean +- std over
+the seeds of each point. A scene that measures "figures" gets them from `lmpnet run` itself,
+into RESULTS_figures/."""
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -12,9 +12,14 @@
    run's provenance (versions, host, seeds, stages), or opened to resume: a store of another
    scene text is refused, and the realizations it already holds (:meth:`Store.done`) are
    skipped. Failures are not done: a resumed run computes them again.
+   The scenes are compared parsed (:func:`lmpnet.scene.load_scene`), so a comment or the
+   order of the keys does not matter; ``resume=False`` moves an existing store aside.
+   A scene with a ``[sweep]`` has one realization per point and seed (``p003_seed_00007``).
 2. Each missing seed runs :func:`lmpnet.scene.run_realization` in a worker: a local
-   :class:`~concurrent.futures.ProcessPoolExecutor` (``spawn``; ``processes`` workers, default
-   every core; ``processes=1`` runs in this process), or a Dask ``distributed`` cluster
+   :class:`~concurrent.futures.ProcessPoolExecutor` (``spawn`` workers that do not import the
+   calling script, so a plain script needs no ``__main__`` guard, and that ignore Ctrl-C;
+   ``processes`` workers, default every core; ``processes=1`` runs in this process), or a Dask
+   ``distributed`` cluster
    (``scheduler``). Workers get the scene's text and a seed and return plain arrays; the
    realization is committed by this process as soon as it comes back (atomically, by the
    store), so a run killed at any moment keeps every realization that had come back, and
@@ -22,9 +27,10 @@
    failure (message, type, traceback) and the others go on; a worker process that dies (a
    crash in LAMMPS) breaks the pool, and the realizations that were in it are run again alone,
    so that only the one that kills its worker is recorded as failed.
-3. The ensemble stages (:func:`summarize`) run on the realizations read back from the store,
-   all of them, old and new, and are written to the store's ``/summary``; then
-   :meth:`Store.consolidate` writes the single run file.
+3. The ensemble stages (:func:`summarize`; a sweep: :func:`summarize_sweep`, per point) run on
+   the realizations read back from the store, all of them, old and new, and are written to the
+   store's ``/summary``; then :meth:`Store.consolidate` writes the single run file. Ctrl-C
+   stops the workers and consolidates what came back (:class:`Interrupted`).
 
 Every realization depends on its seed only (and LAMMPS runs on one rank in its worker), so the
 same seeds give the same results bit for bit in one process, in a pool or on a cluster, in any
@@ -983,13 +989,16 @@ def write_decks(
     stage by stage, what the decks run and what they leave out. A scene of the reference
     engine gets the default :class:`~lmpnet.engines.lammps.LammpsOptions`.
 
+    A sweep (``[sweep]``) gets one folder per point, ``folder/p003/seed_00000``, each with its
+    point's ``scene.toml`` and ``PROTOCOL.txt``.
+
     Args:
         scene: the scene.
         folder: where to write (made if needed).
         seeds: which realizations (default: every seed of the scene).
 
     Returns:
-        The folders written, in the order of ``seeds``.
+        The folders written, in the order of ``seeds`` (point by point for a sweep).
 
     Raises:
         ParameterError: a seed whose network cannot be built (an unreachable deletion
@@ -1002,6 +1011,11 @@ def write_decks(
     from lmpnet.scene import build_network
     from lmpnet.springs import Springs
 
+    if scene.is_sweep:  # one folder per point: folder/p003/seed_00000, ...
+        (Path(folder)).mkdir(parents=True, exist_ok=True)
+        (Path(folder) / "scene.toml").write_text(scene.source or scene.to_toml())
+        return [path for point in scene.points
+                for path in write_decks(point.scene, Path(folder) / point.name, seeds)]  # fmt: skip
     # The engine's first attempt (maxeval capped at attempt_maxeval); every dump written.
     options = first_attempt(replace(scene.engine.lammps or LammpsOptions(), per_bond=True))
     shears, notes = deck_protocol(scene)

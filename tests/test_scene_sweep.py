@@ -412,3 +412,16 @@ def test_draw_figures_on_a_plain_store_has_integer_seed_ticks(tmp_path):
     assert report.ok
     files = draw_figures(report.path, tmp_path / "figs")
     assert any(p.name == "network.png" for p in files)
+
+
+def test_a_sweep_gets_one_deck_folder_per_point(tmp_path):
+    from lmpnet.run import write_decks
+
+    written = write_decks(load_scene(SWEEP), tmp_path / "decks", seeds=[0])
+    assert [str(p.relative_to(tmp_path / "decks")) for p in written] == [
+        f"p{i:03d}/seed_00000" for i in range(4)]  # fmt: skip
+    def style(point):
+        deck = (tmp_path / f"decks/{point}/seed_00000/relax.lmp").read_text().splitlines()
+        return next(line.split()[1] for line in deck if line.startswith("bond_style"))
+
+    assert [style(f"p{i:03d}") for i in range(4)] == ["harmonic", "class2"] * 2  # the laws
