@@ -420,6 +420,7 @@ def test_a_sweep_gets_one_deck_folder_per_point(tmp_path):
     written = write_decks(load_scene(SWEEP), tmp_path / "decks", seeds=[0])
     assert [str(p.relative_to(tmp_path / "decks")) for p in written] == [
         f"p{i:03d}/seed_00000" for i in range(4)]  # fmt: skip
+
     def style(point):
         deck = (tmp_path / f"decks/{point}/seed_00000/relax.lmp").read_text().splitlines()
         return next(line.split()[1] for line in deck if line.startswith("bond_style"))
