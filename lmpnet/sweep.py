@@ -3,7 +3,12 @@
 :func:`modulus_sweep` computes :func:`lmpnet.shear.shear_modulus` for every value of one class
 parameter (e.g. ``dl`` of class II, ``delete_fraction`` of class III) and every seed, in
 parallel over local cores (:func:`lmpnet.ensemble.map_tasks`), and reports the ensemble mean and
-spread. The same seeds give the same numbers however the work is scheduled.
+spread. The same seeds give the same numbers however the work is scheduled. It runs from a plain
+script (no ``if __name__ == "__main__":`` guard needed: the workers do not import the script).
+
+The results stay in memory. For a sweep of any scene key into a resumable results store, with
+every measurement, a per-point summary and figures, write it as a scene with ``[sweep]``
+(:mod:`lmpnet.scene`) and ``lmpnet run`` it.
 """
 
 from __future__ import annotations
