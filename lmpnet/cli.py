@@ -319,8 +319,8 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt as error:
         if args.command == "run":
             said = str(error) or (
-                "interrupted before any realization ran; the store, if made, "
-                "keeps what it had: the same command resumes it"
+                "interrupted; the store keeps every realization that finished: the same "
+                "command resumes it"
             )
             print(f"\nlmpnet run: {said}", file=sys.stderr)  # one line, no traceback
         return 130
