@@ -349,8 +349,8 @@ MUTATIONS = (
     Mutation(
         "resume recomputes every realization",
         "lmpnet/run.py",
-        "missing = [s for s in scene.seeds if keys[s] not in done]",
-        "missing = list(scene.seeds)",
+        "missing = [task for task in tasks if task[0] not in done]",
+        "missing = list(tasks)",
         _t(RESUME),
     ),
     Mutation(
@@ -359,6 +359,35 @@ MUTATIONS = (
         '"degrees": Measure(("degrees",),',
         '"degrees": Measure(("relax", "degrees"),',
         _t("test_scene.py::test_degrees_only_runs_no_relaxation"),
+    ),
+    # -- issue 18: sweeps, collapsed values, the store round trip ------------------------------
+    Mutation(
+        "collapsed values kept although excluded",
+        "lmpnet/run.py",
+        "    keep = x > tol\n",
+        "    keep = x > -tol\n",
+        _t("test_scene_sweep.py::test_collapsed_lengths_are_left_out_of_the_ranking_and_said"),
+    ),
+    Mutation(
+        "spawn workers import the calling script",
+        "lmpnet/ensemble.py",
+        'sys.modules["__main__"] = types.ModuleType("__main__")',
+        'sys.modules["__main__"] = main',
+        _t("test_scene_sweep.py::test_a_plain_script_without_a_main_guard_runs_workers"),
+    ),
+    Mutation(
+        "resume compares the scene texts",
+        "lmpnet/run.py",
+        "same_scene=lambda stored: _same_scene(stored, scene, store_path))",
+        "same_scene=None)",
+        _t("test_scene_sweep.py::test_resuming_compares_the_parsed_scene"),
+    ),
+    Mutation(
+        "sweep grid varies the last key slowest",
+        "lmpnet/scene.py",
+        "for values in itertools.product(*(v for _, v in axes))]",
+        "for values in itertools.product(*(v for _, v in axes[::-1]))]",
+        _t("test_scene_sweep.py::test_a_sweep_is_a_grid_of_scenes_and_round_trips"),
     ),
 )
 
