@@ -484,6 +484,7 @@ class Store:
                 "(make one with Store.create)"
             )
         self.repaired: list[str] = []
+        self._scene = None  # the parsed scene, read when first needed (_relax_setting)
         """What :meth:`repair` (and :meth:`create`) moved aside, one line each."""
         problems = []
         for source in (self._meta_file, self.path):
@@ -522,6 +523,7 @@ class Store:
         provenance: Mapping[str, Any] | None = None,
         *,
         exist_ok: bool = False,
+        same_scene=None,
     ) -> Store:
         """Make a store for a run of ``scene_text``, or (``exist_ok``) open the existing one.
 
@@ -531,6 +533,10 @@ class Store:
             provenance: what the run wants recorded (seeds, engine settings...), added to
                 :func:`environment` (its keys win).
             exist_ok: open an existing store of the same scene (to resume) instead of raising.
+            same_scene: ``f(stored_text) -> bool``: whether the stored scene text is the same
+                scene as ``scene_text`` although the texts differ (``lmpnet.run`` compares the
+                parsed scenes: a comment or a reordered key is the same scene). Default: the
+                texts must be equal.
 
         Raises:
             FileExistsError: the store exists and ``exist_ok`` is False.
@@ -566,7 +572,7 @@ class Store:
             raise FileExistsError(f"a store exists at {path} (pass exist_ok=True to resume it)")
         store = cls(path)
         store.repaired += moved
-        if store.scene_text != scene_text:
+        if store.scene_text != scene_text and not (same_scene and same_scene(store.scene_text)):
             raise ValueError(
                 f"the store at {path} holds another scene; resuming would mix runs "
                 "(use another path)"
@@ -585,6 +591,21 @@ class Store:
 
     def _meta_source(self) -> Path:
         return self._meta_file if self._meta_file.exists() else self.path
+
+    def _relax_setting(self, key: str) -> dict[str, Any] | None:
+        """The law, engine and tolerance the store's scene relaxes realization ``key`` with (a
+        sweep: its point's), or None when the scene cannot be read."""
+        from lmpnet.scene import load_scene
+
+        try:
+            if self._scene is None:  # parsed once per store (parsing validates it)
+                self._scene = load_scene(self.scene_text)
+            scene = self._scene
+            if scene.is_sweep:
+                scene = scene.points[int(key[1:4])].scene
+        except (ValueError, IndexError, OSError):
+            return None
+        return {"law": scene.law.name, "engine": scene.engine.name, "ftol": scene.engine.ftol}
 
     @property
     def scene_text(self) -> str:
@@ -685,7 +706,7 @@ class Store:
                 continue
             info = {name: attrs.pop(name) for name in _INFO if name in attrs}
             del info["key"], info["status"]
-            return Realization(key, status, arrays, attrs, info)
+            return Realization(key, status, arrays, attrs, info, self._relax_setting(key))
         raise KeyError(f"{key!r} vanished from the store at {self.path} while being read")
 
     @property
