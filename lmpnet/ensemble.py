@@ -22,7 +22,6 @@ import multiprocessing.context
 import os
 import signal
 import sys
-import threading
 import types
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -50,9 +49,14 @@ class _WorkerProcess(multiprocessing.context.SpawnProcess):
     children start the study again, and Python refuses to start a pool during their start-up.
     lmpnet's workers run lmpnet's own functions only, so they need nothing of the script: the
     child is started while ``sys.modules["__main__"]`` is an empty module (no file to run). And
-    it is started with SIGINT ignored (a disposition the child inherits through ``exec``), so a
+    it is started with SIGINT blocked (a mask the child inherits through ``exec``), so a
     Ctrl-C reaches only the parent, which stops the workers and keeps what came back, instead of
     every worker printing its own traceback.
+
+    SIGINT is *blocked* (not ignored) in this thread while the child starts: the child inherits
+    the blocked mask through ``fork`` and ``exec`` and so never acts on Ctrl-C, while a Ctrl-C
+    that arrives in that window stays pending for the parent and is delivered as soon as the
+    mask is restored (ignoring it would lose it, and the run would go on to the end).
     """
 
     @staticmethod
@@ -60,14 +64,14 @@ class _WorkerProcess(multiprocessing.context.SpawnProcess):
         main = sys.modules["__main__"]
         sys.modules["__main__"] = types.ModuleType("__main__")
         previous = None
-        if threading.current_thread() is threading.main_thread():
-            previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+        if hasattr(signal, "pthread_sigmask"):
+            previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
         try:
             return multiprocessing.context.SpawnProcess._Popen(process_obj)
         finally:
             sys.modules["__main__"] = main
             if previous is not None:
-                signal.signal(signal.SIGINT, previous)
+                signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
 class _WorkerContext(multiprocessing.context.SpawnContext):
