@@ -46,6 +46,8 @@ from __future__ import annotations
 
 import math
 import os
+import signal
+import threading
 import time
 import traceback
 from collections import deque
@@ -432,6 +434,45 @@ Task = tuple[str, str, int]
 """One realization to compute: ``(key, scene text, seed)``; its outcome comes back by key."""
 
 
+class _CtrlC:
+    """Ctrl-C during a run, raised as ``KeyboardInterrupt`` *and* remembered.
+
+    Python delivers SIGINT as an exception at whatever bytecode runs next, which may be a
+    finalizer or weakref callback, where exceptions are printed and ignored: the run would go
+    on to the end (seen in a fresh clone). The handler also sets ``seen``, and the scheduling
+    loop raises again from there (:meth:`check`, at least every :data:`POLL` seconds). The
+    handler is installed in the main thread only, while the run lasts.
+    """
+
+    POLL = 0.25
+
+    def __init__(self) -> None:
+        self.seen = False
+        self._previous = None
+
+    def _handler(self, signum, frame):
+        self.seen = True
+        raise KeyboardInterrupt
+
+    def check(self) -> None:
+        if self.seen:
+            raise KeyboardInterrupt
+
+    def install(self) -> None:
+        self.seen = False
+        if threading.current_thread() is threading.main_thread():
+            self._previous = signal.signal(signal.SIGINT, self._handler)
+
+    def restore(self) -> None:
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
+            self._previous = None
+
+
+_CTRL_C = _CtrlC()
+"""The run's Ctrl-C (there is one main thread)."""
+
+
 def _in_process(tasks: Sequence[Task]) -> Iterator[tuple[str, tuple]]:
     for key, text, seed in tasks:
         yield key, _realize(text, seed)
@@ -462,7 +503,8 @@ def _in_pool(tasks: Sequence[Task], processes: int, task=_realize) -> Iterator[t
             while not (alone or broken) and queue and len(running) <= processes:
                 item = queue.popleft()
                 running[pool.submit(task, item[1], item[2])] = item
-            finished, _ = wait(running, return_when=FIRST_COMPLETED)
+            finished, _ = wait(running, timeout=_CtrlC.POLL, return_when=FIRST_COMPLETED)
+            _CTRL_C.check()  # a Ctrl-C swallowed elsewhere still stops the run
             outcomes = []
             for future in finished:
                 item = running.pop(future)
@@ -674,7 +716,9 @@ def run_scene(
     bar = tqdm(total=len(tasks), initial=len(skipped), desc=scene.name or "scene",
                unit="realization", disable=not progress)  # fmt: skip
     try:
+        _CTRL_C.install()
         for key, (status, value, seconds) in outcomes:
+            _CTRL_C.check()
             seed = seed_of[key]
             timings[key] = seconds
             if status == "ok":
@@ -705,6 +749,7 @@ def run_scene(
                           f"({len(computed)} from this run), {where}; the same command resumes "
                           "it") from None  # fmt: skip
     finally:
+        _CTRL_C.restore()
         bar.close()
         outcomes.close()
     t1 = time.perf_counter()
