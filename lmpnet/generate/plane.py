@@ -36,7 +36,6 @@ import numpy as np
 from lmpnet.errors import ParameterError
 from lmpnet.generate.steps import (
     after_class_one,
-    check_choice,
     check_dl,
     check_flag,
     check_parameter,
@@ -149,7 +148,6 @@ def length_disorder(
     """
     seed = check_seed(seed)
     check_dl(dl)
-    check_choice("boundary_at", boundary_at)
     params = {"nx": nx, "ny": ny, "dl": float(dl), "boundary_at": boundary_at}
     if check_flag("periodic", periodic):
         positions, edges, images = periodic_triangular_lattice(nx, ny)

@@ -29,7 +29,6 @@ import numpy as np
 
 from lmpnet.generate.steps import (
     after_class_one,
-    check_choice,
     check_dl,
     check_flag,
     check_parameter,
@@ -99,7 +98,6 @@ def length_disorder(
     faces held at their lattice sites (``boundary_at = "lattice"``) or perturbed."""
     seed = check_seed(seed)
     check_dl(dl)
-    check_choice("boundary_at", boundary_at)
     positions, edges, held = fcc_lattice(nx, ny, nz)
     sites = hold_at(positions, held, boundary_at)
     rng = np.random.default_rng(seed)
