@@ -28,14 +28,14 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
-import numpy as np
 from tqdm.auto import tqdm
 
+from lmpnet.checks import check_seeds
 from lmpnet.errors import ConvergenceError, ParameterError
 from lmpnet.generate import make_network
 from lmpnet.relaxation import Relaxed, relax
 
-__all__ = ["check_seeds", "map_tasks", "relax_ensemble"]
+__all__ = ["map_tasks", "relax_ensemble"]
 
 
 _POOLS: dict[int | tuple[int, str], ProcessPoolExecutor] = {}
@@ -113,23 +113,6 @@ def _shutdown_pools() -> None:
     for pool in _POOLS.values():
         pool.shutdown(cancel_futures=True)
     _POOLS.clear()
-
-
-def check_seeds(seeds: Iterable[int]) -> list[int]:
-    """``seeds`` as a list of distinct integers >= 0, or raise saying what is wrong.
-
-    Raises:
-        ParameterError: no seed, a seed that is not an integer >= 0, or a repeated seed.
-    """
-    seeds = list(seeds)
-    if not seeds:
-        raise ParameterError("seeds is empty: an ensemble needs at least one realization")
-    for seed in seeds:
-        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-            raise ParameterError(f"seed = {seed!r} in seeds; expected integers >= 0")
-    if len(set(seeds)) != len(seeds):
-        raise ParameterError(f"seeds = {seeds} repeat a seed: realizations would be identical")
-    return [int(seed) for seed in seeds]
 
 
 def map_tasks(

@@ -84,7 +84,6 @@ from __future__ import annotations
 import inspect
 import itertools
 import json
-import math
 import re
 import time
 from collections.abc import Mapping, Sequence
@@ -99,6 +98,7 @@ import numpy as np
 from lmpnet import analysis, bending, readers, rigidity
 from lmpnet import statistics as stats
 from lmpnet.budget import check_memory, network_size
+from lmpnet.checks import Check, is_number, quoted, toml_value
 from lmpnet.engines import reference
 from lmpnet.engines.lammps.datafile import bond_types
 from lmpnet.engines.lammps.engine import LammpsOptions
@@ -123,86 +123,7 @@ __all__ = [
     "run_realization", "schema",
 ]  # fmt: skip
 
-# -- what a declared field accepts ---------------------------------------------------------------
-
-
-def _names(values: Sequence[str]) -> str:
-    return ", ".join(repr(v) for v in values)
-
-
-def _is_number(value) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
-
-
-@dataclass(frozen=True)
-class Check:
-    """What a declared field accepts (``kind``), with its choices or lower bound.
-
-    Kinds: ``choice`` (a name of ``values``), ``names`` (a non-empty list of distinct names of
-    ``values``), ``number`` (finite, read as a float), ``number_or`` (a number, or a name of
-    ``values``), ``integer`` (a TOML integer), ``bool``, ``numbers`` (a list of finite
-    numbers), ``text`` (a non-empty string: a file path or a group name, never written into a
-    deck), ``labels`` (a non-empty list of integers or strings: LAMMPS atom types, read as
-    text). Bounds: ``>= lo``, or ``> lo`` with ``lo_open``.
-    """
-
-    kind: str
-    values: tuple[str, ...] = ()
-    lo: float | None = None
-    lo_open: bool = False
-
-    def allowed(self) -> str:
-        bound = "" if self.lo is None else f" {'>' if self.lo_open else '>='} {self.lo:g}"
-        return {
-            "choice": f"one of {_names(self.values)}",
-            "names": f"a non-empty list of distinct names from {_names(self.values)}",
-            "number": f"a finite number{bound}",
-            "number_or": f"a finite number{bound} or one of {_names(self.values)}",
-            "integer": f"an integer{bound}",
-            "bool": "true or false",
-            "numbers": "a list of finite numbers",
-            "text": "a non-empty string",
-            "labels": "a non-empty list of integers or strings",
-        }[self.kind]
-
-    def __call__(self, key: str, value):
-        """``value`` checked (and a number made a float); else ParameterError naming ``key``."""
-        if self.kind in ("names", "numbers"):
-            item = Check("choice", self.values) if self.kind == "names" else Check("number")
-            if isinstance(value, list) and (value or self.kind == "numbers"):
-                out = tuple(item(f"{key}[{i}]", v) for i, v in enumerate(value))
-                if self.kind == "numbers" or len(set(out)) == len(out):
-                    return out
-        elif self.kind == "number_or" and isinstance(value, str):
-            if value in self.values:
-                return value
-        elif self.kind == "text":
-            if isinstance(value, str) and value.strip():
-                return value
-        elif self.kind == "labels":
-            items = isinstance(value, list) and value
-            if items and all(isinstance(v, (int, str)) and not isinstance(v, bool) for v in value):
-                return tuple(str(v) for v in value)
-        elif self._accepts(value):
-            return float(value) if self.kind in ("number", "number_or") else value
-        hint = ""
-        if isinstance(value, list) and self.kind in _SCALAR_KINDS and not key.endswith("]"):
-            hint = (f" (one value; to run several, list them in [sweep]: \"{key}\" = "
-                    f"{_toml(value)})")  # fmt: skip
-        raise ParameterError(f"{key} = {value!r}: expected {self.allowed()}{hint}")
-
-    def _accepts(self, value) -> bool:
-        if self.kind == "choice":
-            return isinstance(value, str) and value in self.values
-        if self.kind == "bool":
-            return isinstance(value, bool)
-        if not _is_number(value) or (self.kind == "integer" and not isinstance(value, int)):
-            return False
-        low = self.lo is not None and (value <= self.lo if self.lo_open else value < self.lo)
-        return math.isfinite(value) and not low
-
-
-_SCALAR_KINDS = ("choice", "number", "number_or", "integer", "bool", "text")
+# -- declared fields -----------------------------------------------------------------------------
 
 
 def _field(default, check: Check, doc: str):
@@ -429,7 +350,7 @@ class EngineSection:
             return cls(**values)
         given = {key: table[key] for key in LAMMPS_KEYS if key in table}
         for key, value in given.items():  # a TOML integer in a float field is that float
-            if "float" in str(_LAMMPS_FIELDS[key].type) and _is_number(value):
+            if "float" in str(_LAMMPS_FIELDS[key].type) and is_number(value):
                 given[key] = float(value)
         try:
             options = LammpsOptions(**given)
@@ -594,7 +515,7 @@ class Scene:
         )
         if not scene.measure.quantities:
             raise ParameterError("measure.quantities is missing: a scene asks for at least one "
-                                 f"of {_names(tuple(MEASURES))}")  # fmt: skip
+                                 f"of {quoted(tuple(MEASURES))}")  # fmt: skip
         _check_together(scene)
         return scene
 
@@ -717,15 +638,15 @@ class Scene:
         lines = []
         for key, values in self.sweep:
             if key == "extra":
-                lines += ["[[sweep.extra]]", *(f"{json.dumps(k)} = {_toml(v)}" for k, v in values),
-                          ""]  # fmt: skip
+                pairs = (f"{json.dumps(k)} = {toml_value(v)}" for k, v in values)
+                lines += ["[[sweep.extra]]", *pairs, ""]
         return lines
 
     def to_toml(self) -> str:
         """The scene as TOML, every setting explicit: ``load_scene(s.to_toml()) == s``."""
         lines = []
         for section, table in self.to_dict().items():
-            lines += [f"[{section}]", *(f"{json.dumps(k) if '.' in k else k} = {_toml(v)}"
+            lines += [f"[{section}]", *(f"{json.dumps(k) if '.' in k else k} = {toml_value(v)}"
                                         for k, v in table.items()), ""]  # fmt: skip
         return "\n".join(lines + self._extra_toml())
 
@@ -821,14 +742,6 @@ def _parse_sweep(value) -> tuple[tuple[str, tuple], ...]:
                                      "has one value per key")  # fmt: skip
         extras.append(("extra", tuple(flat.items())))
     return tuple(axes) + tuple(extras)
-
-
-def _toml(value) -> str:
-    # JSON's scalars are TOML's for what a scene holds: names, booleans, and finite numbers
-    # written as repr (which reads back to the same double).
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(map(_toml, value)) + "]"
-    return json.dumps(value)
 
 
 _NOT_WITH = {

@@ -19,7 +19,8 @@ from typing import Any
 
 import numpy as np
 
-from lmpnet.ensemble import check_seeds, map_tasks
+from lmpnet.checks import check_seeds
+from lmpnet.ensemble import map_tasks
 from lmpnet.errors import ParameterError
 from lmpnet.generate import make_network
 from lmpnet.shear import shear_modulus

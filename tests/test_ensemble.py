@@ -10,7 +10,7 @@ import pytest
 
 import lmpnet.ensemble
 from lmpnet import ConvergenceError, ParameterError, Relaxed, make_network, relax
-from lmpnet.ensemble import check_seeds, map_tasks, relax_ensemble
+from lmpnet.ensemble import map_tasks, relax_ensemble
 
 SMALL = {"nx": 8, "ny": 8}
 SEEDS = [5, 2, 7]  # not sorted: results must follow this order, not the seeds' own
@@ -107,14 +107,6 @@ def test_map_tasks_raises_what_a_task_raised(processes):
 def test_map_tasks_refuses_a_bad_process_count(processes):
     with pytest.raises(ParameterError, match="processes"):
         map_tasks(pow, [(1, 1)], processes=processes, progress=False)
-
-
-def test_check_seeds():
-    assert check_seeds(range(3)) == [0, 1, 2]
-    assert check_seeds(np.array([4, 1])) == [4, 1]
-    for bad, match in (([], "empty"), ([1, 1], "repeat"), ([0.5], "0.5"), ([True], "True")):
-        with pytest.raises(ParameterError, match=match):
-            check_seeds(bad)
 
 
 def test_docstring_example():

@@ -32,8 +32,9 @@ import numpy as np
 import shapely
 from scipy.spatial import Delaunay, Voronoi
 
+from lmpnet.checks import check_number, check_seed
 from lmpnet.generate.plane import _lattice_cell, triangular_lattice
-from lmpnet.generate.steps import check_parameter, check_seed, hold_at
+from lmpnet.generate.steps import hold_at
 from lmpnet.network import Network
 from lmpnet.readers import held_pieces
 
@@ -66,8 +67,8 @@ def diluted_lattice(
     pieces that touch no held node removed. With ``dl > 0`` the boundary is held as class I's
     (``boundary_at``: at its lattice sites, or ``"perturbed"``)."""
     seed = check_seed(seed)
-    check_parameter("p", p, lo=0.0, hi=1.0, lo_open=True)
-    check_parameter("dl", dl, lo=0.0)
+    check_number("p", p, lo=0.0, hi=1.0, lo_open=True)
+    check_number("dl", dl, lo=0.0)
     lattice, edges, held = triangular_lattice(nx, ny)
     rng = np.random.default_rng(seed)
     positions = lattice + rng.uniform(-dl, dl, size=lattice.shape)
@@ -111,9 +112,9 @@ def mikado(
     Default density ``n L^2 = 20`` (``n = n_fibres / side^2``): about 3200 crosslinks.
     """
     seed = check_seed(seed)
-    check_parameter("n_fibres", n_fibres, lo=2, integer=True)
-    check_parameter("side", side, lo=0.0, lo_open=True)
-    check_parameter("length", length, lo=0.0, hi=side, lo_open=True)
+    check_number("n_fibres", n_fibres, lo=2, integer=True)
+    check_number("side", side, lo=0.0, lo_open=True)
+    check_number("length", length, lo=0.0, hi=side, lo_open=True)
     lines = fibres(np.random.default_rng(seed), n_fibres, length, side)
     pairs, points, t = crossings(lines)
     ends = shapely.get_coordinates(shapely.boundary(lines), return_index=True)
@@ -155,9 +156,9 @@ def delaunay(
     """The Delaunay triangulation of ``n_nodes`` uniform points in a square of ``side``; the
     nodes within ``boundary_layer`` of its sides are held (class IV's rule and density)."""
     seed = check_seed(seed)
-    check_parameter("n_nodes", n_nodes, lo=3, integer=True)
-    check_parameter("side", side, lo=0.0, lo_open=True)
-    check_parameter("boundary_layer", boundary_layer, lo=0.0, hi=side / 2, lo_open=True)
+    check_number("n_nodes", n_nodes, lo=3, integer=True)
+    check_number("side", side, lo=0.0, lo_open=True)
+    check_number("boundary_layer", boundary_layer, lo=0.0, hi=side / 2, lo_open=True)
     points = np.random.default_rng(seed).uniform(0.0, side, size=(n_nodes, 2))
     simplices = Delaunay(points).simplices
     edges = np.concatenate([simplices[:, [0, 1]], simplices[:, [1, 2]], simplices[:, [2, 0]]])
@@ -173,8 +174,8 @@ def voronoi(seed: int, n_cells: int = 900, side: float = 30.0) -> Network:
     """The Voronoi network of ``n_cells`` uniform points in a square of ``side`` (module
     docstring): Voronoi vertices joined by cell walls, held where walls meet the sides."""
     seed = check_seed(seed)
-    check_parameter("n_cells", n_cells, lo=2, integer=True)
-    check_parameter("side", side, lo=0.0, lo_open=True)
+    check_number("n_cells", n_cells, lo=2, integer=True)
+    check_number("side", side, lo=0.0, lo_open=True)
     points = np.random.default_rng(seed).uniform(0.0, side, size=(n_cells, 2))
     mirrored = [points]
     for axis in (0, 1):

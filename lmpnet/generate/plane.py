@@ -33,13 +33,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from lmpnet.checks import check_flag, check_number, check_seed
 from lmpnet.errors import ParameterError
 from lmpnet.generate.steps import (
     after_class_one,
     check_dl,
-    check_flag,
-    check_parameter,
-    check_seed,
     delete_edges,
     hold_at,
     nearest_pairs,
@@ -80,8 +78,8 @@ def periodic_triangular_lattice(nx: int, ny: int) -> tuple[np.ndarray, np.ndarra
     Node ``r * nx + c`` sits where it sits in :func:`triangular_lattice`; edges run along the
     rows and between rows as there, the last column and row joined to the first across the cell.
     """
-    check_parameter("nx", nx, lo=3, integer=True)
-    check_parameter("ny", ny, lo=4, integer=True)
+    check_number("nx", nx, lo=3, integer=True)
+    check_number("ny", ny, lo=4, integer=True)
     if ny % 2:
         raise ParameterError(f"ny = {ny!r}; a periodic triangular lattice needs an even ny")
     rows, cols = np.divmod(np.arange(nx * ny), nx)
@@ -107,8 +105,8 @@ def triangular_lattice(nx: int = 50, ny: int = 58) -> tuple[np.ndarray, np.ndarr
     the rows and ``(ny-1)(2 nx - 1)`` between rows (8485 in all for 50 x 58). The boundary is the
     first and last row and the first and last node of every row.
     """
-    check_parameter("nx", nx, lo=2, integer=True)
-    check_parameter("ny", ny, lo=2, integer=True)
+    check_number("nx", nx, lo=2, integer=True)
+    check_number("ny", ny, lo=2, integer=True)
     rows, cols = np.divmod(np.arange(nx * ny), nx)
     positions = np.column_stack([cols + 0.5 * (rows % 2), rows * ROW_HEIGHT])
     index = np.arange(nx * ny).reshape(ny, nx)
@@ -178,7 +176,7 @@ def stiffness_disorder(
     boundary_at: str = "lattice",
 ) -> Network:
     """Class II: class I with ``round(p E)`` edges (Python's round) drawn at random set to D = 1."""
-    check_parameter("stiffness_fraction", stiffness_fraction, lo=0.0, hi=1.0)
+    check_number("stiffness_fraction", stiffness_fraction, lo=0.0, hi=1.0)
     base, rng = _with_rng(check_seed(seed), nx, ny, dl, periodic, boundary_at)
     return switch_stiffness(base, rng, stiffness_fraction)
 
@@ -226,8 +224,8 @@ def topological_disorder(
         ParameterError: a parameter out of range, or a fraction that cannot be reached (the
             message names ``min_degree`` and how many deletions the connectivity rule refused).
     """
-    check_parameter("delete_fraction", delete_fraction, lo=0.0, hi=1.0)
-    check_parameter("min_degree", min_degree, lo=1, hi=3, integer=True)
+    check_number("delete_fraction", delete_fraction, lo=0.0, hi=1.0)
+    check_number("min_degree", min_degree, lo=1, hi=3, integer=True)
     protect_boundary = check_flag("protect_boundary", protect_boundary)
     base, rng = _with_rng(check_seed(seed), nx, ny, dl, periodic, boundary_at)
     return delete_edges(base, rng, delete_fraction, min_degree, default_min_degree=3,
@@ -260,12 +258,12 @@ def nearest_neighbour(
     kept node is held (``boundary_layer`` is then unused).
     """
     seed = check_seed(seed)
-    check_parameter("neighbors", neighbors, lo=1, integer=True)
-    check_parameter("n_nodes", n_nodes, lo=neighbors + 1, integer=True)
+    check_number("neighbors", neighbors, lo=1, integer=True)
+    check_number("n_nodes", n_nodes, lo=neighbors + 1, integer=True)
     if side is None:
         side = PAPER_SIDE * float(np.sqrt(n_nodes / PAPER_NODES))  # the paper's node density
-    check_parameter("side", side, lo=0.0, lo_open=True)
-    check_parameter("boundary_layer", boundary_layer, lo=0.0, hi=side / 2, lo_open=True)
+    check_number("side", side, lo=0.0, lo_open=True)
+    check_number("boundary_layer", boundary_layer, lo=0.0, hi=side / 2, lo_open=True)
     rng = np.random.default_rng(seed)
     points = rng.uniform(0.0, side, size=(n_nodes, 2))
     periodic = check_flag("periodic", periodic)

@@ -27,12 +27,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from lmpnet.checks import check_flag, check_number, check_seed
 from lmpnet.generate.steps import (
     after_class_one,
     check_dl,
-    check_flag,
-    check_parameter,
-    check_seed,
     delete_edges,
     hold_at,
     nearest_pairs,
@@ -63,7 +61,7 @@ def fcc_lattice(nx: int = 16, ny: int = 16, nz: int = 16):
     of even ``i + j + k``, spacing :data:`SPACING`), nearest-neighbour edges ``(E, 2)`` (12 per
     interior node, length 1) and the held mask (the nodes on the box's six faces)."""
     for name, value in (("nx", nx), ("ny", ny), ("nz", nz)):
-        check_parameter(name, value, lo=3, integer=True)
+        check_number(name, value, lo=3, integer=True)
     grid = np.stack(np.meshgrid(np.arange(nx), np.arange(ny), np.arange(nz), indexing="ij"), -1)
     sites = grid.reshape(-1, 3)
     sites = sites[sites.sum(axis=1) % 2 == 0]
@@ -122,7 +120,7 @@ def stiffness_disorder(
     boundary_at: str = "lattice",
 ) -> Network:
     """Class II in 3D: class I with ``round(p E)`` edges drawn at random set to D = 1."""
-    check_parameter("stiffness_fraction", stiffness_fraction, lo=0.0, hi=1.0)
+    check_number("stiffness_fraction", stiffness_fraction, lo=0.0, hi=1.0)
     base, rng = _with_rng(check_seed(seed), nx, ny, nz, dl, boundary_at)
     return switch_stiffness(base, rng, stiffness_fraction)
 
@@ -141,8 +139,8 @@ def topological_disorder(
     """Class III in 3D: class I with ``round(f E)`` edges deleted, each only while both its
     nodes keep degree ``>= min_degree`` (1 to 6, default 4) and every node its path to the
     boundary (:func:`lmpnet.generate.delete_edges`, as in 2D, ``protect_boundary`` too)."""
-    check_parameter("delete_fraction", delete_fraction, lo=0.0, hi=1.0)
-    check_parameter("min_degree", min_degree, lo=1, hi=6, integer=True)
+    check_number("delete_fraction", delete_fraction, lo=0.0, hi=1.0)
+    check_number("min_degree", min_degree, lo=1, hi=6, integer=True)
     base, rng = _with_rng(check_seed(seed), nx, ny, nz, dl, boundary_at)
     return delete_edges(base, rng, delete_fraction, min_degree, default_min_degree=4,
                         protect_boundary=check_flag("protect_boundary", protect_boundary))
@@ -159,10 +157,10 @@ def nearest_neighbour(
     nearest; mutual pairs merged, the largest connected component kept; nodes within
     ``boundary_layer`` of the cube's faces held."""
     seed = check_seed(seed)
-    check_parameter("neighbors", neighbors, lo=1, integer=True)
-    check_parameter("n_nodes", n_nodes, lo=neighbors + 1, integer=True)
-    check_parameter("side", side, lo=0.0, lo_open=True)
-    check_parameter("boundary_layer", boundary_layer, lo=0.0, hi=side / 2, lo_open=True)
+    check_number("neighbors", neighbors, lo=1, integer=True)
+    check_number("n_nodes", n_nodes, lo=neighbors + 1, integer=True)
+    check_number("side", side, lo=0.0, lo_open=True)
+    check_number("boundary_layer", boundary_layer, lo=0.0, hi=side / 2, lo_open=True)
     rng = np.random.default_rng(seed)
     points, edges = nearest_pairs(rng.uniform(0.0, side, size=(n_nodes, 3)), neighbors)
     held = np.minimum(points, side - points).min(axis=1) <= boundary_layer

@@ -1,8 +1,8 @@
 """The steps every generator shares: parameter checks, where the boundary is held, and the
 disorder steps that build classes II-III from class I (2D and 3D alike).
 
-- :func:`check_parameter`, :func:`check_seed`, :func:`check_choice`, :func:`check_flag`: each
-  generator parameter checked, the error naming it and its value;
+- :func:`check_dl`: the lattice perturbation's bound (the other checks are
+  :mod:`lmpnet.checks`');
 - :func:`hold_at`: the ``held_positions`` of a perturbed lattice (``boundary_at``);
 - :func:`after_class_one`: the random generator past class I's draws, from which classes II and
   III draw on (so they start from the very class I network of the same seed);
@@ -17,6 +17,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
+from lmpnet.checks import check_choice, check_number
 from lmpnet.errors import ParameterError
 from lmpnet.network import Network
 
@@ -25,11 +26,7 @@ __all__ = [
     "CHOICES",
     "MAX_DL",
     "after_class_one",
-    "check_choice",
     "check_dl",
-    "check_flag",
-    "check_parameter",
-    "check_seed",
     "delete_edges",
     "hold_at",
     "nearest_pairs",
@@ -44,21 +41,6 @@ CHOICES = {"boundary_at": BOUNDARY_AT}
 """The allowed values of each generator parameter that is a choice among names."""
 
 
-def check_parameter(name: str, value, lo=None, hi=None, integer=False, lo_open=False):
-    if integer:
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-            raise ParameterError(f"{name} = {value!r}; expected an integer")
-    elif isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ParameterError(f"{name} = {value!r}; expected a number")
-    if not np.isfinite(value):
-        raise ParameterError(f"{name} = {value!r}; expected a finite number")
-    if lo is not None and (value <= lo if lo_open else value < lo):
-        raise ParameterError(f"{name} = {value!r}; expected {'>' if lo_open else '>='} {lo}")
-    if hi is not None and value > hi:
-        raise ParameterError(f"{name} = {value!r}; expected <= {hi}")
-    return value
-
-
 MAX_DL = 0.5
 """The largest node perturbation ``dl`` of the lattice classes (2D and 3D), in ``l_tri``: half
 the spacing. Interior nodes lie at least ``sqrt(3)/2`` (2D; ``1/sqrt(2)`` in 3D) from the cell's
@@ -68,7 +50,7 @@ divides by; the paper's sweeps go up to 0.5 (figure 6)."""
 
 def check_dl(dl):
     """``dl`` if it is a number in ``[0, MAX_DL]``, else a ParameterError that says why."""
-    check_parameter("dl", dl, lo=0.0)
+    check_number("dl", dl, lo=0.0)
     if dl > MAX_DL:
         raise ParameterError(
             f"dl = {dl!r}; expected <= {MAX_DL} (half the lattice spacing l_tri: a node moved "
@@ -79,34 +61,12 @@ def check_dl(dl):
 
 
 
-def check_choice(name: str, value):
-    """``value`` if it is one of :data:`CHOICES` ``[name]``, else a ParameterError naming both."""
-    allowed = CHOICES[name]
-    if not isinstance(value, str) or value not in allowed:
-        raise ParameterError(f"{name} = {value!r}; expected one of {', '.join(allowed)}")
-    return value
-
-
 def hold_at(lattice: np.ndarray, boundary: np.ndarray, boundary_at: str) -> np.ndarray | None:
     """The ``held_positions`` of a perturbed lattice: the held nodes' rows of the unperturbed
     ``lattice`` (``boundary_at = "lattice"``), or None (``"perturbed"``: held where they are)."""
-    if check_choice("boundary_at", boundary_at) == "perturbed":
+    if check_choice("boundary_at", boundary_at, BOUNDARY_AT) == "perturbed":
         return None
     return np.array(lattice[boundary])
-
-
-def check_seed(seed):
-    if seed is None or isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
-        raise ParameterError(f"seed = {seed!r}; expected an integer (every network needs one)")
-    if seed < 0:
-        raise ParameterError(f"seed = {seed!r}; expected >= 0")
-    return int(seed)
-
-
-def check_flag(name: str, value) -> bool:
-    if not isinstance(value, (bool, np.bool_)):
-        raise ParameterError(f"{name} = {value!r}; expected true or false")
-    return bool(value)
 
 
 def after_class_one(base: Network) -> np.random.Generator:
