@@ -5,7 +5,7 @@ two modes, the boundary always held at the affine image of where it is held unlo
 (:attr:`lmpnet.network.Network.start_positions`: the lattice sites of classes I-III):
 
 - ``"shear"``: simple shear, ``x = x0 + gamma (y0 - y_c)``
-  (:func:`lmpnet.relaxation.sheared_positions`);
+  (:func:`lmpnet.geometry.sheared_positions`);
 - ``"stretch"``: uniaxial stretch along y, ``y = y_c + (1 + eps) (y0 - y_c)``.
 
 After each increment the interior is relaxed (:func:`lmpnet.relax`, any engine and law), and
@@ -45,8 +45,9 @@ from scipy.sparse.csgraph import connected_components
 from tqdm.auto import tqdm
 
 from lmpnet.errors import ParameterError
+from lmpnet.geometry import affine_positions
 from lmpnet.network import Network
-from lmpnet.relaxation import Relaxed, relax, sheared_positions, step_options
+from lmpnet.relaxation import Relaxed, relax, sessions, step_options
 from lmpnet.shear import stress, stress_error
 
 __all__ = [
@@ -65,16 +66,6 @@ UNTIL = ("rigidity", "max_strain")
 """When :func:`load_to_failure` stops (its ``until`` argument)."""
 COMPONENTS = {"shear": (0, 1), "stretch": (1, 1)}
 """The stress component each mode loads."""
-
-
-def affine_positions(network: Network, positions: np.ndarray, mode: str, strain: float):
-    """``(N, d)`` ``positions`` deformed by ``strain`` in ``mode`` about the cell's centre."""
-    if mode == "shear":
-        return sheared_positions(network, positions, strain)
-    y_c = 0.5 * (network.cell[1] + network.cell[network.dim + 1])
-    out = np.array(positions, dtype=float)
-    out[:, 1] = y_c + (1.0 + strain) * (out[:, 1] - y_c)
-    return out
 
 
 def spans(network: Network) -> bool:
@@ -279,6 +270,12 @@ def load_to_failure(
     if relaxed.gamma != 0:
         raise ParameterError(f"relaxed.gamma = {relaxed.gamma!r}; expected an unsheared state")
     options.setdefault("ftol", relaxed.ftol)
+    with sessions(relaxed.engine):  # one LAMMPS instance per network the breaks leave
+        return _load(relaxed, threshold, step, max_strain, mode, until, progress, options)
+
+
+def _load(relaxed, threshold, step, max_strain, mode, until, progress, options) -> Failure:
+    """:func:`load_to_failure`'s increments and avalanche rounds (arguments checked)."""
     intact, law, engine = relaxed.network, relaxed.law, relaxed.engine
     network, nodes, springs = intact, np.arange(intact.n_nodes), np.arange(intact.n_edges)
     state = relaxed

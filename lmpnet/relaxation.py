@@ -22,6 +22,7 @@ a warning is issued before the run when ``ftol`` is far below it.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import time
 import warnings
@@ -32,12 +33,15 @@ from typing import Any
 
 import numpy as np
 
+from lmpnet.engines.lammps.session import scope
 from lmpnet.errors import ConvergenceError, ParameterError
+from lmpnet.geometry import sheared_positions, sheared_tilt
 from lmpnet.network import Network
 from lmpnet.springs import Springs, check_law, force_floor, interior_force
 
 __all__ = [
-    "ENGINES", "STARTS", "Relaxed", "force_floor", "interior_force", "relax", "step_options",
+    "ENGINES", "STARTS", "Relaxed", "force_floor", "interior_force", "relax", "sessions",
+    "sheared_positions", "step_options",
 ]  # fmt: skip
 
 STARTS = ("positions", "harmonic")
@@ -183,6 +187,14 @@ def _rebuild(cls, values):
     return cls(**values)
 
 
+def sessions(engine: str = "lammps") -> contextlib.AbstractContextManager:
+    """A block in which every LAMMPS relaxation of a network reuses one live instance
+    (:class:`lmpnet.engines.lammps.session.Session`: ``read_data`` once, every later start set
+    in memory; the same bits as a fresh data file each). Closed at the end of the block, also
+    on an error. For ``engine="reference"`` it does nothing."""
+    return scope() if engine == "lammps" else contextlib.nullcontext()
+
+
 def step_options(options: Mapping[str, Any], name: str) -> dict[str, Any]:
     """``options`` for one relaxation of a sequence: a ``workdir`` becomes its subfolder
     ``name``, so that every step keeps its own files (deck, data file, dumps, log) instead of
@@ -193,14 +205,6 @@ def step_options(options: Mapping[str, Any], name: str) -> dict[str, Any]:
 
         options["workdir"] = Path(options["workdir"]) / name
     return options
-
-
-def sheared_positions(network: Network, positions: np.ndarray, gamma: float) -> np.ndarray:
-    """``positions`` under the simple shear ``x += gamma (y - y_c)``, ``y_c`` the cell's centre."""
-    y_c = 0.5 * (network.cell[1] + network.cell[network.dim + 1])
-    out = np.array(positions, dtype=float)
-    out[:, 0] += gamma * (out[:, 1] - y_c)
-    return out
 
 
 def relax(
@@ -274,7 +278,7 @@ def relax(
     x0 = network.start_positions if positions is None else network.check_positions(positions)
     x0 = sheared_positions(network, x0, gamma) if gamma else np.array(x0)
     if gamma and network.periodic:  # a periodic cell is sheared by tilting it
-        network = network.replace(tilt=network.tilt + gamma * network.box[1, 1])
+        network = network.replace(tilt=sheared_tilt(network, gamma))
     springs = Springs.of(network, law)
     _check_start(springs, network, x0)
     start_seconds = {}

@@ -51,7 +51,7 @@ from lmpnet.bending import Bending
 from lmpnet.errors import ParameterError
 from lmpnet.generate import reference_modulus
 from lmpnet.network import Network
-from lmpnet.relaxation import Relaxed, relax, step_options
+from lmpnet.relaxation import Relaxed, relax, sessions, step_options
 from lmpnet.rigidity import ModulusVerdict, classify_modulus
 
 __all__ = [
@@ -259,9 +259,10 @@ def shear_modulus(
     """
     if not (np.isfinite(gamma) and gamma > 0):
         raise ParameterError(f"gamma = {gamma!r}; expected a finite strain step > 0")
-    relaxed = _relaxed(state, law, engine, step_options(options, "relax"))
-    plus = shear(relaxed, gamma, **step_options(options, "shear-plus"))
-    minus = shear(relaxed, -gamma, **step_options(options, "shear-minus"))
+    with sessions(state.engine if isinstance(state, Relaxed) else engine):
+        relaxed = _relaxed(state, law, engine, step_options(options, "relax"))
+        plus = shear(relaxed, gamma, **step_options(options, "shear-plus"))
+        minus = shear(relaxed, -gamma, **step_options(options, "shear-minus"))
     s_plus, s_minus = stress(plus, average), stress(minus, average)
     mu = (s_plus[0, 1] - s_minus[0, 1]) / (2.0 * gamma)
     scale = relaxed.network.area / relaxed.bond_lengths.sum() if average != "virial" else 1.0
@@ -397,11 +398,13 @@ def stress_strain(
     gammas = np.asarray(gammas, dtype=float)
     if gammas.ndim != 1 or len(gammas) == 0 or not np.isfinite(gammas).all():
         raise ParameterError(f"gammas = {gammas!r}; expected a non-empty 1D list of finite strains")
-    current = _relaxed(state, law, engine, step_options(options, "relax"))
     states = []
-    for n, gamma in enumerate(gammas, 1):
-        current = shear(current, gamma - current.gamma, **step_options(options, f"strain-{n:03d}"))
-        states.append(current)
+    with sessions(state.engine if isinstance(state, Relaxed) else engine):
+        current = _relaxed(state, law, engine, step_options(options, "relax"))
+        for n, gamma in enumerate(gammas, 1):
+            step = step_options(options, f"strain-{n:03d}")
+            current = shear(current, gamma - current.gamma, **step)
+            states.append(current)
     return StressStrain(
         gammas=gammas,
         stresses=np.array([stress(s, average) for s in states]),

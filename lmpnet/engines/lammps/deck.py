@@ -27,11 +27,12 @@ COMMANDS = frozenset({
     "angle_style",
     "read_data", "bond_coeff", "neighbor", "neigh_modify", "comm_modify", "group", "fix",
     "thermo_style", "thermo_modify", "thermo", "timestep", "timer", "min_style", "min_modify",
-    "minimize", "compute", "run", "write_dump", "uncompute", "set",
+    "minimize", "compute", "run", "write_dump", "uncompute", "set", "read_dump",
 })  # fmt: skip
 """Every LAMMPS command a deck of lmpnet may hold: nothing that runs programs (``shell``,
 ``python``) or reads other input (``include``, ``jump``); ``set`` moves atoms (the shears of a
-scene's deck). :meth:`Deck.add` enforces it."""
+scene's deck) and ``read_dump`` puts them at positions written beside the deck.
+:meth:`Deck.add` enforces it."""
 
 
 class _Template(string.Template):

@@ -16,7 +16,7 @@ import numpy as np
 
 from lmpnet.errors import LammpsError
 
-__all__ = ["MinimizeStats", "read_atoms", "read_bonds", "read_minimize_stats"]
+__all__ = ["MinimizeStats", "align_bonds", "read_atoms", "read_bonds", "read_minimize_stats"]
 
 
 @dataclass(frozen=True)
@@ -122,7 +122,36 @@ def read_bonds(path: str | Path, edges: np.ndarray, dim: int = 2) -> dict[str, n
     ``force_vectors (E, d)``, LAMMPS's force of the spring on node ``i``, and ``energies (E,)``.
     Raises :class:`LammpsError` if any bond is missing or repeated.
     """
-    table = _read_table(Path(path), 9, 5 + 2 * dim)
+    return align_bonds(_read_table(Path(path), 9, 5 + 2 * dim), edges, dim, source=f"dump {path}")
+
+
+def align_bonds(table, edges, dim=2, *, aligned=False, return_index=False, source="LAMMPS"):
+    """Per-bond rows ``(E, 5 + 2 d)`` (``batom1 batom2 dist d.. force f.. engpot``, in any
+    order) as the dict of :func:`read_bonds`. ``aligned``: the rows are already in edge order;
+    ``return_index``: also return ``index`` (row ``r`` is edge ``index[r]``)."""
+    index = None
+    if not aligned:
+        index = _bond_index(table, edges, source)
+        rows = np.empty_like(table)
+        rows[index] = table
+        table = rows
+    aligned = table
+    # LAMMPS's dx, dy are x[batom1] - x[batom2]; ours are x[j] - x[i] of edge (i, j).
+    same_order = (aligned[:, 0].astype(np.int64) - 1) == edges[:, 0]
+    sign = np.where(same_order, -1.0, 1.0)
+    force = 3 + dim  # the column of LAMMPS's force, after dist and the d components
+    out = {
+        "lengths": aligned[:, 2],
+        "vectors": aligned[:, 3:force] * sign[:, None],
+        "tensions": -aligned[:, force],
+        "force_vectors": aligned[:, force + 1 : force + 1 + dim] * -sign[:, None],
+        "energies": aligned[:, -1],
+    }
+    return (out, index) if return_index else out
+
+
+def _bond_index(table, edges, source) -> np.ndarray:
+    """The edge of each row, matched by its atom IDs; an error if a bond is missing or repeated."""
     n_nodes = int(edges.max()) + 1
     a = table[:, 0].astype(np.int64) - 1
     b = table[:, 1].astype(np.int64) - 1
@@ -137,19 +166,7 @@ def read_bonds(path: str | Path, edges: np.ndarray, dim: int = 2) -> dict[str, n
     found = key_edges[index] == key_rows
     if len(table) != len(edges) or not found.all() or len(np.unique(index)) != len(edges):
         raise LammpsError(
-            f"dump {path}: {len(table)} bond rows, {int(found.sum())} matched to the "
+            f"{source}: {len(table)} bond rows, {int(found.sum())} matched to the "
             f"{len(edges)} edges; bonds were lost or duplicated"
         )
-    aligned = np.empty_like(table)
-    aligned[index] = table
-    # LAMMPS's dx, dy are x[batom1] - x[batom2]; ours are x[j] - x[i] of edge (i, j).
-    same_order = (aligned[:, 0].astype(np.int64) - 1) == edges[:, 0]
-    sign = np.where(same_order, -1.0, 1.0)
-    force = 3 + dim  # the column of LAMMPS's force, after dist and the d components
-    return {
-        "lengths": aligned[:, 2],
-        "vectors": aligned[:, 3:force] * sign[:, None],
-        "tensions": -aligned[:, force],
-        "force_vectors": aligned[:, force + 1 : force + 1 + dim] * -sign[:, None],
-        "energies": aligned[:, -1],
-    }
+    return index

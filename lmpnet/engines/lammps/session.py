@@ -1,0 +1,400 @@
+"""One live LAMMPS instance per network: ``read_data`` once, every minimization in memory.
+
+A :class:`Session` writes the network's data file (and tables) once, runs the set-up deck of
+:func:`~lmpnet.engines.lammps.relax_deck.setup_deck` once, and then, for every minimization of
+that network (a relaxation, its recovery attempts, each shear, each stress-strain step, each
+loading increment), moves the atoms to the start in memory (``scatter_atoms``), runs the
+``minimize`` blocks of the deck (:func:`~lmpnet.engines.lammps.relax_deck.minimize_blocks`) and
+reads the result back without files: positions by ``gather_atoms`` (by atom ID, every rank),
+per-bond rows by ``extract_compute(..., LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)`` of the deck's own
+``compute bond/local`` (gathered across ranks under MPI; the row-to-edge permutation computed
+once and checked at every call), statistics from the log's new text and ``last_thermo()``.
+
+The results are the bits of a fresh data file per minimization: LAMMPS reads a data file's
+``%.17g`` coordinates to the same doubles that ``scatter_atoms`` sets, the bond list is built in
+the same order, and no pair style means the box (shrink-wrapped) changes no force.
+
+**The deck stays the truth.** :meth:`Session.write_deck` writes the whole sequence the session
+ran as one deck: the set-up, then per step the move of the atoms (nothing when they are where
+the last minimization left them; ``set`` from a ``fix store/state`` of an earlier state, or the
+shear ``x += gamma (y - y_c)`` of one, as an atom-style formula with the numbers inline; else a
+``read_dump`` of the exact start), the ``minimize`` and the dumps. ``lmp -in`` of it reproduces
+the session's positions and per-bond rows bit for bit on one rank (tests/test_lmp_binary.py).
+
+Sessions are used through :func:`scope` (``with scope(): ...``): inside it, the engine's
+:func:`~lmpnet.engines.lammps.engine.relax` reuses the session of a network it relaxed before
+(same network object, springs and set-up options); outside, each relaxation has a session of
+its own (its recovery attempts share it). Periodic networks and runs with a ``workdir`` (whose
+every step keeps its own folder of files) use the files path of the engine instead.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import contextvars
+import ctypes
+import shutil
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+
+from lmpnet.engines.lammps import library, parallel
+from lmpnet.engines.lammps.deck import Deck
+from lmpnet.engines.lammps.options import LammpsOptions
+from lmpnet.engines.lammps.output import align_bonds, read_minimize_stats
+from lmpnet.engines.lammps.relax_deck import (
+    DATA_FILE,
+    DECK_FILE,
+    LOG_FILE,
+    TABLE_FILE,
+    axes,
+    check_table_start,
+    minimize_blocks,
+    output_blocks,
+    setup_deck,
+    shear_blocks,
+)
+from lmpnet.engines.lammps.tables import table_range
+from lmpnet.errors import LammpsError
+from lmpnet.geometry import centre_y, sheared_positions
+from lmpnet.network import Network
+from lmpnet.springs import Springs
+
+__all__ = ["Session", "scope", "session_for", "usable"]
+
+SCOPE_SIZE = 2
+"""Sessions kept open in one :func:`scope` (the oldest is closed when a third opens: a loading
+to failure opens one per network its breaks leave)."""
+
+_SCOPE: contextvars.ContextVar[list | None] = contextvars.ContextVar("sessions", default=None)
+
+
+@contextlib.contextmanager
+def scope() -> Iterator[list]:
+    """Keep the LAMMPS sessions opened inside this block for reuse; close them all at its end.
+
+    Inside another scope this is that scope (its sessions stay open until it ends)."""
+    outer = _SCOPE.get()
+    if outer is not None:
+        yield outer
+        return
+    sessions: list[Session] = []
+    token = _SCOPE.set(sessions)
+    try:
+        yield sessions
+    finally:
+        _SCOPE.reset(token)
+        for session in sessions:
+            session.close()
+
+
+def usable(network: Network, opts: LammpsOptions) -> bool:
+    """Whether a relaxation runs in a session: not periodic (its tilt and image flags go through
+    a data file), no ``workdir`` (every step keeps its own files there)."""
+    return not network.periodic and opts.workdir is None
+
+
+def session_for(network, springs, start, opts) -> tuple[Session, bool]:
+    """The open session of this network in the current :func:`scope` that fits, or a new one;
+    and whether the caller owns (must close) it: True outside any scope."""
+    sessions = _SCOPE.get()
+    for session in sessions or ():
+        if session.fits(network, springs, start, opts):
+            return session, False
+    session = Session(network, springs, start, opts)
+    if sessions is None:
+        return session, True
+    sessions.append(session)
+    if len(sessions) > SCOPE_SIZE:
+        sessions.pop(0).close()
+    return session, False
+
+
+def _setup_key(opts: LammpsOptions) -> tuple:
+    return (opts.bond_style, opts.table_points, opts.stiffness_bins)
+
+
+class Session:
+    """A live LAMMPS instance holding one network (see the module docstring).
+
+    Args:
+        network, springs: the network and its springs (:meth:`Springs.of`).
+        start: ``(N, d)`` positions written to the data file (the boundary held there until a
+            later start moves it).
+        opts: the engine options; those of the set-up (bond style, table points and range,
+            stiffness bins) are fixed for the session, the others are given per minimization.
+    """
+
+    def __init__(self, network: Network, springs: Springs, start, opts: LammpsOptions) -> None:
+        self.network, self.springs, self.opts = network, springs, opts
+        self.folder = Path(parallel.on_root(tempfile.mkdtemp, prefix="lmpnet-session-"))
+        self.lmp = None
+        try:
+            deck, self.written = parallel.on_root(
+                setup_deck, self.folder, network, springs, start, opts
+            )
+            self.setup_text = deck.text
+            self.cutoff = self.written["comm_cutoff"]
+            self.steps: list[tuple] = []  # what write_deck replays
+            self.states: list[tuple[str, np.ndarray]] = [("start", np.array(start, float))]
+            self.current = self.states[0][1]
+            self.order = None  # bond rows -> edges, found at the first read
+            self.log_offset = 0
+            self.lmp = library.lammps_class()(
+                comm=parallel.world(),
+                cmdargs=["-screen", "none", "-log", str(self.folder / LOG_FILE), "-nocite",
+                         "-var", "dir", str(self.folder)],
+            )  # fmt: skip
+            self._commands(self.setup_text)
+        except BaseException:
+            self.close()
+            raise
+
+    # -- life cycle ----------------------------------------------------------------------------
+
+    def __enter__(self) -> Session:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Close the instance and remove the session's folder (idempotent)."""
+        if self.lmp is not None:
+            with contextlib.suppress(Exception):
+                self.lmp.close()
+            self.lmp = None
+        if self.folder is not None:
+            parallel.on_root(shutil.rmtree, self.folder, ignore_errors=True)
+            self.folder = None
+
+    @property
+    def closed(self) -> bool:
+        return self.lmp is None
+
+    def fits(self, network, springs, start, opts: LammpsOptions) -> bool:
+        """Whether a minimization of ``network`` with ``springs`` from ``start`` under ``opts``
+        is the one this session's set-up would run (same network object, coefficients, set-up
+        options and, for tables, the same table range)."""
+        if self.closed or network is not self.network or springs.law != self.springs.law:
+            return False
+        if _setup_key(opts) != _setup_key(self.opts):
+            return False
+        if not all(np.array_equal(getattr(springs, c), getattr(self.springs, c))
+                   for c in ("c2", "c4", "lt")):  # fmt: skip
+            return False
+        if self.written["table_max"] is None:
+            return True
+        r_max = opts.table_max
+        if r_max is None:
+            r_max = table_range(np.linalg.norm(springs.bond_vectors(start), axis=1))
+        return r_max == self.written["table_max"]
+
+    # -- one minimization ----------------------------------------------------------------------
+
+    def minimize(self, start: np.ndarray, ftol: float, opts: LammpsOptions) -> dict:
+        """Minimize from ``start`` with ``opts``; return the engine's attempt dict (``written``,
+        ``thermo``, ``log``, ``stats``, ``atoms`` with ``positions``, ``bonds``, ``timings``)."""
+        import time
+
+        if self.closed:
+            raise LammpsError("the LAMMPS session is closed")
+        t = time.perf_counter()
+        start = np.asarray(start, dtype=float)
+        lengths = np.linalg.norm(self.springs.bond_vectors(start), axis=1)
+        if self.written["table_max"] is not None:
+            check_table_start(self.network, self.springs, start, lengths, True)
+        self._place(start)
+        reach = table_range(lengths)
+        if reach > self.cutoff:  # a strained start: more ghost atoms
+            self.cutoff = reach
+            self.steps.append(("cutoff", reach))
+            self._commands(f"comm_modify     cutoff {float(reach)!r}\n")
+        label = f"step{sum(s[0] == 'minimize' for s in self.steps) + 1}"
+        text = minimize_blocks(Deck(), label, ftol, opts).text
+        self.steps.append(("minimize", label, text, opts.per_bond))
+        write = time.perf_counter() - t
+        t = time.perf_counter()
+        self._commands(text)
+        thermo = {name: float(value) for name, value in self.lmp.last_thermo().items()}
+        lammps = time.perf_counter() - t
+        t = time.perf_counter()
+        log_text = self._new_log()
+        stats = read_minimize_stats(log_text)
+        if not stats:
+            raise self._error("the LAMMPS log has no minimization statistics")
+        positions = self.positions()
+        self.current = positions
+        self.states.append((label, positions))
+        bonds = self.bonds(label) if opts.per_bond else None
+        self._check(thermo, positions, bonds)
+        return {
+            "written": self.written, "thermo": thermo, "log": log_text, "stats": stats[-1],
+            "atoms": {"positions": positions}, "bonds": bonds,
+            "timings": {"write": write, "lammps": lammps, "parse": time.perf_counter() - t},
+        }  # fmt: skip
+
+    def positions(self) -> np.ndarray:
+        """``(N, d)`` the atoms' positions, by atom ID (every rank gets them all)."""
+        n, dim = self.network.n_nodes, self.network.dim
+        data = self.lmp.gather_atoms("x", 1, 3)
+        return np.ctypeslib.as_array(data, shape=(n * 3,)).reshape(n, 3)[:, :dim].copy()
+
+    def bonds(self, label: str = "read") -> dict:
+        """The per-bond rows of ``compute bond/local`` at the atoms' positions, aligned with the
+        network's edges (:func:`~lmpnet.engines.lammps.output.align_bonds`)."""
+        from lammps import LMP_STYLE_LOCAL, LMP_TYPE_ARRAY
+
+        dim = self.network.dim
+        computes = Deck().add("bond_computes", label=label, vectors=axes("d", dim),
+                              forces=axes("f", dim)).text  # fmt: skip
+        self._commands(computes)
+        try:
+            rows = self.lmp.numpy.extract_compute(f"bond_{label}", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)
+            pairs = self.lmp.numpy.extract_compute(f"pair_{label}", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)
+            table = np.column_stack([_local(pairs, 2), _local(rows, 3 + 2 * dim)])
+        finally:
+            self._commands(f"uncompute       bond_{label}\nuncompute       pair_{label}\n")
+        comm = parallel.world()
+        if comm is not None:  # rank-local rows: every rank gets every row, rank by rank
+            table = np.concatenate(comm.allgather(table))
+        if self.order is not None and np.array_equal(table[:, :2], self.order[1]):
+            aligned = np.empty_like(table)
+            aligned[self.order[0]] = table
+            return align_bonds(aligned, self.network.edges, dim, aligned=True)
+        out, index = align_bonds(table, self.network.edges, dim, return_index=True)
+        self.order = (index, table[:, :2].copy())
+        return out
+
+    # -- the deck of everything run ------------------------------------------------------------
+
+    def write_deck(self, folder: str | Path) -> Path:
+        """Write the deck of every step this session ran (and its data file, tables and the
+        starts no formula expresses) into ``folder``; return the deck's path. Each
+        minimization's dumps are ``stepN.atoms`` / ``stepN.bonds``."""
+        folder = Path(folder)
+        folder.mkdir(parents=True, exist_ok=True)
+        for name in (DATA_FILE, TABLE_FILE):
+            if (self.folder / name).exists():
+                shutil.copyfile(self.folder / name, folder / name)
+        needed = {s[1] for s in self.steps if s[0] in ("restore", "shear") and s[1]}
+        deck = Deck()
+        deck.blocks.append(self.setup_text)
+        if "start" in needed:
+            deck.add("store_state", name="start", coordinates=axes("", self.network.dim))
+        dim = self.network.dim
+        for step in self.steps:
+            kind = step[0]
+            if kind == "minimize":
+                _, label, text, per_bond = step
+                deck.blocks.append(text)
+                output_blocks(deck, label, self.network, per_bond)
+                if label in needed:
+                    deck.add("store_state", name=label, coordinates=axes("", dim))
+            elif kind == "cutoff":
+                deck.blocks.append(f"comm_modify     cutoff {step[1]!r}\n")
+            elif kind == "restore":
+                for i, axis in enumerate("xyz"[:dim], 1):
+                    deck.add("restore", label=f"from_{step[1]}_{step[2]}", axis=axis,
+                             source=f"f_{step[1]}[{i}]")  # fmt: skip
+            elif kind == "shear":
+                _, origin, gamma, y_c, label = step
+                shear_blocks(deck, label, gamma, y_c, dim, origin)
+            elif kind == "read_dump":
+                _, name, positions = step
+                _write_positions(folder / name, positions)
+                deck.add("read_positions", file=name, coordinates=axes("", 3))
+        (folder / DECK_FILE).write_text(deck.text)
+        return folder / DECK_FILE
+
+    # -- internals -----------------------------------------------------------------------------
+
+    def _place(self, start: np.ndarray) -> None:
+        """Move the atoms to ``start`` (every rank, by atom ID) and record how, for the deck."""
+        if np.array_equal(start, self.current):
+            return
+        n = len(start)
+        full = np.zeros((n, 3))
+        full[:, : start.shape[1]] = start
+        self.lmp.scatter_atoms("x", 1, 3, (ctypes.c_double * (3 * n)).from_buffer(full))
+        self.current = np.array(start)
+        self.steps.append(self._how(start))
+
+    def _how(self, start: np.ndarray) -> tuple:
+        """The deck step that puts the atoms at ``start`` exactly (module docstring)."""
+        count = len(self.steps)
+        for name, state in reversed(self.states):
+            if np.array_equal(start, state):
+                return ("restore", name, count)
+        y_c = centre_y(self.network)
+        for name, state in reversed(self.states):
+            if not np.array_equal(start[:, 1:], state[:, 1:]):
+                continue
+            i = int(np.argmax(np.abs(state[:, 1] - y_c)))
+            if state[i, 1] == y_c:
+                continue
+            g = (start[i, 0] - state[i, 0]) / (state[i, 1] - y_c)
+            for gamma in (g, np.nextafter(g, np.inf), np.nextafter(g, -np.inf)):
+                if np.array_equal(sheared_positions(self.network, state, gamma), start):
+                    return ("shear", name, float(gamma), y_c, f"shear{count}")
+        return ("read_dump", f"start-{count}.atoms", np.array(start))
+
+    def _commands(self, text: str) -> None:
+        try:
+            self.lmp.commands_string(text)
+        except Exception as error:
+            raise self._error(f"LAMMPS failed: {error}") from error
+
+    def _new_log(self) -> str:
+        self.lmp.flush_buffers()
+        text = parallel.on_root((self.folder / LOG_FILE).read_text)
+        new, self.log_offset = text[self.log_offset :], len(text)
+        return new
+
+    def _error(self, message: str) -> LammpsError:
+        """A LAMMPS error, with the session's log kept beside the folder (which close removes)."""
+        kept = None
+        if self.folder is not None and (self.folder / LOG_FILE).exists():
+            kept = parallel.on_root(_keep_log, self.folder / LOG_FILE)
+        return LammpsError(message, log=kept)
+
+    def _check(self, thermo: dict, positions, bonds) -> None:
+        bad = sorted(name for name, value in thermo.items() if not np.isfinite(value))
+        if bad:
+            raise self._error(f"LAMMPS returned non-finite {', '.join(bad)}")
+        checks = [("positions", positions)] + ([] if bonds is None else
+                                                [("bond forces", bonds["tensions"])])  # fmt: skip
+        for name, value in checks:
+            if not np.isfinite(value).all():
+                raise self._error(f"LAMMPS returned non-finite {name}")
+        r_max = self.written["table_max"]
+        longest = self.network.lengths(positions).max()
+        if r_max is not None and longest >= r_max:
+            raise self._error(f"a bond reached {longest:.6g} >= table_max {r_max:.6g}: LAMMPS "
+                              "read past its table; raise table_max")  # fmt: skip
+
+
+def _keep_log(log: Path) -> str:
+    kept = Path(tempfile.mkdtemp(prefix="lmpnet-failed-")) / LOG_FILE
+    shutil.copyfile(log, kept)
+    return str(kept)
+
+
+def _write_positions(path: Path, positions: np.ndarray) -> None:
+    """A one-frame dump of ``id x y z`` at full precision, for ``read_dump``."""
+    n = len(positions)
+    full = np.zeros((n, 3))
+    full[:, : positions.shape[1]] = positions
+    rows = np.column_stack([np.arange(1, n + 1), full])
+    head = f"ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n{n}\nITEM: ATOMS id x y z\n"
+    body = ("%d %.17g %.17g %.17g\n" * n) % tuple(rows.ravel().tolist())
+    path.write_text(head + body)
+
+
+def _local(values, columns: int) -> np.ndarray:
+    """A rank's local array (None or empty when the rank holds no rows) as ``(rows, columns)``."""
+    if values is None:
+        return np.zeros((0, columns))
+    return np.array(values, dtype=float).reshape(-1, columns)
