@@ -178,3 +178,54 @@ def test_mpiexec_two_ranks_keep_every_angle(bent, tmp_path):
     lam = eigsh(h, k=1, sigma=0.0, which="LM", return_eigenvectors=False)[0]
     bound = (force_norm + relaxed.force_norm + 2 * relaxed.force_floor) / lam
     assert np.linalg.norm(x - relaxed.positions) <= bound
+
+
+# -- a session's deck: the whole sequence it ran, replayed --------------------------------------
+
+
+def _session_sequence(law: str, network: lmpnet.Network, folder):
+    """Relax, shear modulus (two shears from the relaxed state), two continued strains, all in
+    one LAMMPS session; its deck written to ``folder``. Returns the states in step order."""
+    from lmpnet.engines.lammps.session import scope
+    from lmpnet.shear import shear, shear_modulus
+
+    with scope() as sessions:
+        modulus = shear_modulus(network, law, rigidity=False)
+        first = shear(modulus.relaxed, 0.01)
+        second = shear(first, 0.01)
+        assert len(sessions) == 1  # one instance for the five minimizations
+        sessions[0].write_deck(folder)
+    return [modulus.relaxed, *modulus.sheared, first, second]
+
+
+@pytest.mark.parametrize("law", ["harmonic", "quartic"])
+def test_lmp_replays_a_session_bit_for_bit(law, tmp_path):
+    # The session moved the atoms in memory; its deck says how (set from fix store/state, the
+    # shear formula): lmp -in of it reaches the same bits at every step.
+    network = lmpnet.make_network("II", seed=2, nx=14, ny=14)
+    states = _session_sequence(law, network, tmp_path)
+    deck = (tmp_path / "relax.lmp").read_text()
+    assert "fix             step1 all store/state" in deck and deck.count("set             ") >= 3
+    _run([*library.lmp_command(), "-in", "relax.lmp"], cwd=tmp_path)
+    for n, state in enumerate(states, 1):
+        atoms = read_atoms(tmp_path / f"step{n}.atoms", network.n_nodes)
+        bonds = read_bonds(tmp_path / f"step{n}.bonds", network.edges)
+        np.testing.assert_array_equal(atoms["positions"], state.positions)
+        np.testing.assert_array_equal(bonds["tensions"], state.bond_forces)
+
+
+@pytest.mark.mpi
+def test_mpiexec_replays_a_session_within_the_error_bounds(tmp_path):
+    network = lmpnet.make_network("II", seed=2, nx=14, ny=14)
+    states = _session_sequence("harmonic", network, tmp_path)
+    command = [*library.mpiexec_command(2), *library.lmp_command(), "-in", "relax.lmp"]
+    _run(command, cwd=tmp_path)
+    for n, state in enumerate(states, 1):
+        x = read_atoms(tmp_path / f"step{n}.atoms", network.n_nodes)["positions"]
+        # Both are within their error bound of the same minimum (the two-rank run stops at
+        # ftol too; its residual is below ftol, so its bound is at most the one-rank bound
+        # with ftol in place of the force norm).
+        bound = state.error_bound + (state.ftol + state.force_floor) / (
+            state.springs.convexity(network.interior)
+        )
+        assert np.linalg.norm(x - state.positions) <= bound
