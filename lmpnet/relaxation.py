@@ -259,6 +259,45 @@ def relax(
         ConvergenceError: not converged (``strict``), or an engine returned non-finite values.
         LammpsError: LAMMPS stopped with an error (its message and the kept log's path).
     """
+    _check_arguments(network, law, engine, ftol, gamma, strict, start)
+    x0 = network.start_positions if positions is None else network.check_positions(positions)
+    x0 = sheared_positions(network, x0, gamma) if gamma else np.array(x0)
+    if gamma and network.periodic:  # a periodic cell is sheared by tilting it
+        network = network.replace(tilt=sheared_tilt(network, gamma))
+    springs = Springs.of(network, law)
+    _check_start(springs, network, x0)
+    start_seconds = {}
+    if start == "harmonic":
+        from lmpnet.engines.lammps import parallel
+        from lmpnet.engines.reference import harmonic_solution
+
+        t = time.perf_counter()  # under mpiexec: one LU on rank 0, not one per rank
+        x0 = parallel.on_root(harmonic_solution, springs, network.interior, x0)
+        start_seconds["start"] = time.perf_counter() - t
+    asked = ftol
+    ftol, judged, note = _tolerance(springs, network, x0, ftol)
+
+    if engine == "lammps":
+        from lmpnet.engines.lammps import relax as run
+    else:
+        from lmpnet.engines.reference import relax as run
+    t0 = time.perf_counter()
+    out = run(network, springs, x0, ftol=ftol, **options)
+    out["timings"] = {**out.get("timings", {}), "total": time.perf_counter() - t0, **start_seconds}
+    out["options"] = {**out.get("options", {}), "relax_start": start}
+    if note:
+        out["options"]["ftol_requested"] = asked
+        out["stop_reason"] = f"{out.get('stop_reason', '')}; {note}"
+    result = _relaxed(network, law, engine, springs, out, judged, gamma)
+    if not result.converged:
+        message = f"relaxation did not converge: {result.summary()}" + _diagnosis(result)
+        if strict:
+            raise ConvergenceError(message, result)
+        warnings.warn(message, RuntimeWarning, stacklevel=2)
+    return result
+
+
+def _check_arguments(network, law, engine, ftol, gamma, strict, start) -> None:
     if not isinstance(network, Network):
         raise ParameterError(
             f"network = {network!r}: expected a lmpnet.Network (e.g. lmpnet.make_network('I', "
@@ -275,39 +314,43 @@ def relax(
         raise ParameterError(f"strict = {strict!r}; expected True or False")
     if not isinstance(start, str) or start not in STARTS:
         raise ParameterError(f"start = {start!r}; expected one of {', '.join(STARTS)}")
-    x0 = network.start_positions if positions is None else network.check_positions(positions)
-    x0 = sheared_positions(network, x0, gamma) if gamma else np.array(x0)
-    if gamma and network.periodic:  # a periodic cell is sheared by tilting it
-        network = network.replace(tilt=sheared_tilt(network, gamma))
-    springs = Springs.of(network, law)
-    _check_start(springs, network, x0)
-    start_seconds = {}
-    if start == "harmonic":
-        from lmpnet.engines.lammps import parallel
-        from lmpnet.engines.reference import harmonic_solution
 
-        t = time.perf_counter()  # under mpiexec: one LU on rank 0, not one per rank
-        x0 = parallel.on_root(harmonic_solution, springs, network.interior, x0)
-        start_seconds["start"] = time.perf_counter() - t
+
+def _tolerance(springs: Springs, network: Network, x0: np.ndarray, ftol: float) -> tuple:
+    """``(engine_ftol, judged_ftol, note)``: the tolerance decided before the run.
+
+    With ``F`` the round-off floor at the start (:func:`force_floor`): ``ftol >= F`` is kept;
+    ``FLOOR_WARNING F <= ftol < F`` is raised to ``F`` with a warning (the engine's target and
+    ``converged``'s: a start already at the floor, such as the exact harmonic start, is then
+    the answer after one engine iteration instead of a spent budget); ``ftol`` further below
+    is a request that cannot be met: it is kept, with a warning, and the result is reported
+    not converged, with the residual reached (the LAMMPS engine's recovery stops at the
+    floor).
+    """
     floor = force_floor(springs, network, x0)
+    if ftol >= floor:
+        return ftol, ftol, ""
     if ftol < FLOOR_WARNING * floor:
         warnings.warn(
             f"ftol = {ftol:.3g} is far below the estimated round-off floor of the forces at the "
             f"start ({floor:.2g}, see lmpnet.springs.force_floor): no engine is expected to "
             "reach it, and LAMMPS may run to maxiter",
             RuntimeWarning,
-            stacklevel=2,
+            stacklevel=3,
         )
+        return ftol, ftol, ""
+    warnings.warn(
+        f"ftol = {ftol:.3g} is below the estimated round-off floor of the forces at the start "
+        f"({floor:.2g}, see lmpnet.springs.force_floor): raised to it",
+        RuntimeWarning,
+        stacklevel=3,
+    )
+    return floor, floor, f"ftol {ftol:.3g} raised to the round-off floor {floor:.3g}"
 
-    if engine == "lammps":
-        from lmpnet.engines.lammps import relax as run
-    else:
-        from lmpnet.engines.reference import relax as run
-    t0 = time.perf_counter()
-    out = run(network, springs, x0, ftol=ftol, **options)
-    out["timings"] = {**out.get("timings", {}), "total": time.perf_counter() - t0, **start_seconds}
-    out["options"] = {**out.get("options", {}), "relax_start": start}
 
+def _relaxed(network, law, engine, springs, out: dict, ftol: float, gamma: float) -> Relaxed:
+    """The :class:`Relaxed` of an engine's dict (residual and tensions from springs.py where
+    the engine did not give them)."""
     springs = out.get("simulated") or springs
     x = out.pop("positions")
     bad = ~np.isfinite(x).all(axis=1)
@@ -317,7 +360,8 @@ def relax(
             f"{engine} returned non-finite positions (node {i}: {x[i].tolist()}); "
             f"stop reason: {out.get('stop_reason')}"
         )
-    _, residual, force_norm = interior_force(springs, network, x)
+    norms = out.pop("residuals", None)  # (residual, force_norm) at x, if the engine has them
+    residual, force_norm = norms if norms is not None else interior_force(springs, network, x)[1:]
     if not (np.isfinite(force_norm) and np.isfinite(out["energy"])):
         raise ConvergenceError(
             f"{engine} returned positions where the energy ({out['energy']!r}) or the force "
@@ -328,27 +372,11 @@ def relax(
     bond_forces = out.pop("bond_forces", None)
     if bond_forces is None:
         bond_forces = springs.bond_tension(lengths)
-    result = Relaxed(
-        network=network,
-        law=law,
-        engine=engine,
-        positions=x,
-        bond_vectors=d,
-        bond_lengths=lengths,
-        bond_forces=bond_forces,
-        converged=bool(force_norm <= ftol),
-        residual=residual,
-        force_norm=force_norm,
-        ftol=ftol,
-        gamma=float(gamma),
-        **out,
-    )
-    if not result.converged:
-        message = f"relaxation did not converge: {result.summary()}" + _diagnosis(result)
-        if strict:
-            raise ConvergenceError(message, result)
-        warnings.warn(message, RuntimeWarning, stacklevel=2)
-    return result
+    return Relaxed(
+        network=network, law=law, engine=engine, positions=x, bond_vectors=d,
+        bond_lengths=lengths, bond_forces=bond_forces, converged=bool(force_norm <= ftol),
+        residual=residual, force_norm=force_norm, ftol=ftol, gamma=float(gamma), **out,
+    )  # fmt: skip
 
 
 def _is_real(value) -> bool:

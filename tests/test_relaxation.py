@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pickle
+import warnings
 
 import numpy as np
 import pytest
@@ -227,3 +228,35 @@ def test_convergence_is_decided_on_the_2_norm_of_the_interior_forces():
     with pytest.raises(lmpnet.ConvergenceError):
         lmpnet.relax(net, "harmonic", "reference", max_iterations=0, ftol=0.75)
     assert lmpnet.relax(net, "harmonic", "reference", max_iterations=0, ftol=1.0).converged
+
+
+# -- the tolerance decided before the run (issue 15) -------------------------------------------
+
+
+def test_an_ftol_just_below_the_floor_is_raised_to_it_before_the_run():
+    # The harmonic start is the exact minimum, at the round-off floor of its forces: an ftol
+    # of half that floor is raised to it, with a warning, and the start is the answer (no
+    # budget spent on round-off: a LAMMPS iteration or two, not maxiter).
+    from lmpnet.engines.reference import harmonic_solution
+    from lmpnet.springs import Springs, force_floor
+
+    net = lmpnet.make_network("II", seed=5, nx=16, ny=16)
+    springs = Springs.of(net, "harmonic")
+    floor = force_floor(springs, net, harmonic_solution(springs, net.interior, net.start_positions))
+    with pytest.warns(RuntimeWarning, match="raised to it"):
+        result = lmpnet.relax(net, "harmonic", start="harmonic", ftol=0.5 * floor)
+    assert result.converged and result.ftol == floor
+    assert result.options["ftol_requested"] == 0.5 * floor
+    assert "raised to the round-off floor" in result.stop_reason
+    assert result.force_norm <= floor and result.iterations <= 3
+
+
+def test_an_ftol_at_or_above_the_floor_is_kept_without_a_warning():
+    from lmpnet.springs import Springs, force_floor
+
+    net = lmpnet.make_network("II", seed=5, nx=16, ny=16)
+    floor = force_floor(Springs.of(net, "harmonic"), net, net.start_positions)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        result = lmpnet.relax(net, "harmonic", ftol=2 * floor)
+    assert result.ftol == 2 * floor and "ftol_requested" not in result.options

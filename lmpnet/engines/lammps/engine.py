@@ -356,7 +356,7 @@ def _attempts(network, springs, start, ftol, opts, run, workdir) -> dict:
             table_max = out["written"]["table_max"]
             previous = interior_force(judged, network, start)[2]
         stats = out["stats"]
-        force_norm = interior_force(judged, network, out["atoms"]["positions"])[2]
+        _, out["residual"], force_norm = interior_force(judged, network, out["atoms"]["positions"])
         out["force_norm"] = force_norm
         used["iterations"] += stats.iterations
         used["evaluations"] += stats.evaluations
@@ -426,6 +426,7 @@ def _result(network, opts, best, attempts, logs, note, ftol, timings, used, work
         "bond_forces": None if bonds is None else bonds["tensions"],
         "extras": {"lammps": _lammps_extras(thermo)}
         | ({} if bonds is None else {"force_vectors": bonds["force_vectors"]}),
+        "residuals": (best["residual"], best["force_norm"]),  # springs.py's, at positions
         "iterations": used["iterations"],
         "evaluations": used["evaluations"],
         "stop_reason": _stop_reason(attempts, note, options, best["force_norm"] <= ftol),
