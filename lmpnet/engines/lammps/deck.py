@@ -24,6 +24,7 @@ _TOKEN = re.compile(r"^[A-Za-z0-9_.\-]+(\[[0-9*]+\])?$")  # a name, or a column 
 
 COMMANDS = frozenset({
     "variable", "units", "dimension", "boundary", "atom_style", "atom_modify", "bond_style",
+    "special_bonds",
     "angle_style",
     "read_data", "bond_coeff", "neighbor", "neigh_modify", "comm_modify", "group", "fix",
     "thermo_style", "thermo_modify", "thermo", "timestep", "timer", "min_style", "min_modify",

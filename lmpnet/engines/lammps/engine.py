@@ -354,7 +354,6 @@ def _attempts(network, springs, start, ftol, opts, run, workdir) -> dict:
             types = out["written"]["types"]
             judged = types.springs(network) if types.max_relative_error > 0 else springs
             table_max = out["written"]["table_max"]
-            previous = interior_force(judged, network, start)[2]
         stats = out["stats"]
         _, out["residual"], force_norm = interior_force(judged, network, out["atoms"]["positions"])
         out["force_norm"] = force_norm
@@ -370,6 +369,8 @@ def _attempts(network, springs, start, ftol, opts, run, workdir) -> dict:
             best = out
         if force_norm <= ftol or not opts.recover:
             break
+        if previous is None:  # the start's residual: only needed to judge progress
+            previous = interior_force(judged, network, start)[2]
         style, line, why, note = _after(attempts, opts, used, best, judged, network, previous, line)
         if style is None:
             break

@@ -1,0 +1,135 @@
+"""Issue 15's targets, side by side in one run: the LAMMPS session against the exact solve.
+
+For class II (seed 1) at the paper's size (2900 nodes) and, with ``--nodes``, larger ones, the
+settings below run interleaved (each once, then each again, ``--repeats`` times), timed by the
+wall clock and the CPU clock, one process on one core; the load average is recorded at the start
+and the end. Reported: medians, and the ratios the issue names.
+
+- ``exact``: the exact sparse solve (reference engine, harmonic);
+- ``harmonic start``: ``lmpnet.relax(net, "harmonic", start="harmonic")`` on LAMMPS (its
+  session: one iteration from the exact minimum);
+- ``harmonic start, files``: the same through the files path (``workdir``: a data file, a
+  fresh instance and dumps per relaxation: what every relaxation paid before the session);
+- ``modulus reference`` / ``modulus lammps`` / ``modulus lammps, files``: relax +
+  ``shear_modulus`` (the whole call, error bounds included; ``rigidity=False``, the same for
+  every engine).
+
+Usage: ``python benchmarks/session.py [--nodes 2900 99856] [--repeats 3] [--laws harmonic]``.
+Writes ``results/session.{json,md}``.
+"""
+
+from __future__ import annotations
+
+import os
+
+for _name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_name, "1")
+
+import argparse  # noqa: E402
+import sys  # noqa: E402
+import tempfile  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import markdown_table, median, save_json, timed  # noqa: E402
+
+import lmpnet  # noqa: E402
+from lmpnet.shear import shear_modulus  # noqa: E402
+
+LATTICE_NODES = 2900  # the paper's class II size (nx = ny = 49 at the default spacing)
+
+
+def network(nodes: int) -> lmpnet.Network:
+    """Class II, seed 1, about ``nodes`` nodes (the side scaled from the paper's 49)."""
+    if nodes == LATTICE_NODES:
+        return lmpnet.make_network("II", seed=1)
+    side = int(round(49 * np.sqrt(nodes / LATTICE_NODES)))
+    return lmpnet.make_network("II", seed=1, nx=side, ny=side)
+
+
+def settings(net: lmpnet.Network, law: str) -> dict:
+    """Name -> a call with no argument (every setting of the module docstring)."""
+
+    def files(**more):
+        return {"workdir": tempfile.mkdtemp(prefix="bench-"), **more}
+
+    out = {
+        "exact": lambda: lmpnet.relax(net, "harmonic", "reference", strict=False),
+        "harmonic start": lambda: lmpnet.relax(net, law, start="harmonic", strict=False),
+        "harmonic start, files": lambda: lmpnet.relax(
+            net, law, start="harmonic", strict=False, **files()
+        ),
+        "modulus reference": lambda: shear_modulus(net, law, "reference", rigidity=False,
+                                                   strict=False),  # fmt: skip
+        "modulus lammps": lambda: shear_modulus(net, law, rigidity=False, strict=False),
+        "modulus lammps, files": lambda: shear_modulus(net, law, rigidity=False, strict=False,
+                                                       **files()),  # fmt: skip
+    }
+    return out
+
+
+def measure(nodes: int, law: str, repeats: int) -> dict:
+    net = network(nodes)
+    calls = settings(net, law)
+    for call in calls.values():  # warm-up: imports, caches of the first call
+        timed(call)
+    runs: dict[str, list] = {name: [] for name in calls}
+    for _ in range(repeats):
+        for name, call in calls.items():
+            _, wall, cpu = timed(call)
+            runs[name].append((wall, cpu))
+    return {
+        "nodes": net.n_nodes, "edges": net.n_edges, "law": law,
+        "median": {name: {"wall": median(w for w, _ in r), "cpu": median(c for _, c in r)}
+                   for name, r in runs.items()},
+        "runs": runs,
+    }  # fmt: skip
+
+
+RATIOS = [
+    ("harmonic start / exact", "harmonic start", "exact"),
+    ("harmonic start, files / exact", "harmonic start, files", "exact"),
+    ("modulus lammps / reference", "modulus lammps", "modulus reference"),
+    ("modulus lammps, files / reference", "modulus lammps, files", "modulus reference"),
+]
+
+
+def report(records: list[dict], load: dict) -> str:
+    rows = []
+    for record in records:
+        m = record["median"]
+        for label, a, b in RATIOS:
+            rows.append([
+                str(record["nodes"]), record["law"], label,
+                f"{m[a]['cpu'] / m[b]['cpu']:.2f}", f"{m[a]['wall'] / m[b]['wall']:.2f}",
+                f"{m[a]['cpu']:.4f} / {m[b]['cpu']:.4f}",
+            ])  # fmt: skip
+    table = markdown_table(["nodes", "law", "ratio", "CPU", "wall", "CPU seconds (a / b)"], rows)
+    return (
+        "# The LAMMPS session against the exact solve (benchmarks/session.py)\n\n"
+        f"Load average (1, 5, 15 min) at the start {load['start']}, at the end {load['end']}. "
+        "Medians of interleaved repeats, one process on one core.\n\n" + table + "\n"
+    )
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--nodes", type=int, nargs="+", default=[LATTICE_NODES])
+    parser.add_argument("--laws", nargs="+", default=["harmonic"])
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--out", type=Path, default=Path(__file__).resolve().parent / "results")
+    args = parser.parse_args(argv)
+    load = {"start": [round(v, 2) for v in os.getloadavg()]}
+    records = [measure(n, law, args.repeats) for n in args.nodes for law in args.laws]
+    load["end"] = [round(v, 2) for v in os.getloadavg()]
+    args.out.mkdir(parents=True, exist_ok=True)
+    save_json(args.out / "session.json", {"load": load, "records": records})
+    text = report(records, load)
+    (args.out / "session.md").write_text(text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
