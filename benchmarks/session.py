@@ -45,7 +45,7 @@ def network(nodes: int) -> lmpnet.Network:
     """Class II, seed 1, about ``nodes`` nodes (the side scaled from the paper's 49)."""
     if nodes == LATTICE_NODES:
         return lmpnet.make_network("II", seed=1)
-    side = int(round(49 * np.sqrt(nodes / LATTICE_NODES)))
+    side = round(49 * np.sqrt(nodes / LATTICE_NODES))
     return lmpnet.make_network("II", seed=1, nx=side, ny=side)
 
 
@@ -61,11 +61,13 @@ def settings(net: lmpnet.Network, law: str) -> dict:
         "harmonic start, files": lambda: lmpnet.relax(
             net, law, start="harmonic", strict=False, **files()
         ),
-        "modulus reference": lambda: shear_modulus(net, law, "reference", rigidity=False,
-                                                   strict=False),  # fmt: skip
+        "modulus reference": lambda: shear_modulus(
+            net, law, "reference", rigidity=False, strict=False
+        ),
         "modulus lammps": lambda: shear_modulus(net, law, rigidity=False, strict=False),
-        "modulus lammps, files": lambda: shear_modulus(net, law, rigidity=False, strict=False,
-                                                       **files()),  # fmt: skip
+        "modulus lammps, files": lambda: shear_modulus(
+            net, law, rigidity=False, strict=False, **files()
+        ),
     }
     return out
 
