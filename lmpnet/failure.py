@@ -332,26 +332,41 @@ def _load(relaxed, threshold, step, max_strain, mode, until, progress, options) 
             state = relax(network, law, engine, positions=state.positions[kept_nodes],
                           **step_options(options, f"increment-{n:04d}-round-{round_}"))
             relaxations += 1
-        rows["strain"].append(strain)
-        rows["peak"].append(peak)
+        _row(rows, strain, peak, state, network, component, area_factor(strain))
         if network is None:  # every spring broke: nothing is left, nothing is loaded
-            rows["stress"].append(np.zeros_like(peak))
-            rows["error"].append(0.0)
-            rows["energy"].append(0.0)
-            rows["n_springs"].append(0)
-            rows["spanning"].append(False)
             lost = strain if lost is None else lost
             break
-        rows["stress"].append(stress(state) * area_factor(strain))
-        rows["error"].append(stress_error(state, component) * area_factor(strain))
-        rows["energy"].append(state.energy)
-        rows["n_springs"].append(network.n_edges)
-        rows["spanning"].append(spans(network))
         if lost is None and not rows["spanning"][-1]:
             lost = strain
             if until == "rigidity":
                 break
 
+    return _failure(relaxed, mode, threshold, rows, broken, (detached, detached_nodes),
+                    lost, margin, relaxations, state)  # fmt: skip
+
+
+def _row(rows: dict, strain, peak, state, network, component, area_factor: float) -> None:
+    """Record one increment's row (zeros when no spring is left: ``network`` None)."""
+    rows["strain"].append(strain)
+    rows["peak"].append(peak)
+    if network is None:
+        rows["stress"].append(np.zeros_like(peak))
+        rows["error"].append(0.0)
+        rows["energy"].append(0.0)
+        rows["n_springs"].append(0)
+        rows["spanning"].append(False)
+        return
+    rows["stress"].append(stress(state) * area_factor)
+    rows["error"].append(stress_error(state, component) * area_factor)
+    rows["energy"].append(state.energy)
+    rows["n_springs"].append(network.n_edges)
+    rows["spanning"].append(spans(network))
+
+
+def _failure(relaxed, mode, threshold, rows, broken, gone, lost, margin, relaxations, state):
+    """The :class:`Failure` of the recorded rows and breaks."""
+    intact, law, engine = relaxed.network, relaxed.law, relaxed.engine
+    detached, detached_nodes = gone
     d = intact.dim
 
     def cat(parts, dtype):
