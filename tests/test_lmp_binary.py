@@ -229,3 +229,28 @@ def test_mpiexec_replays_a_session_within_the_error_bounds(tmp_path):
             state.springs.convexity(network.interior)
         )
         assert np.linalg.norm(x - state.positions) <= bound
+
+
+def test_lmp_replays_starts_no_formula_expresses_bit_for_bit(tmp_path):
+    # A stretched start (read_dump of the exact start) and a return to an earlier state (set
+    # from its fix store/state): the loading to failure and the recovery attempts do both.
+    from lmpnet.engines.lammps.session import scope
+    from lmpnet.geometry import stretched_positions
+
+    network = lmpnet.make_network("II", seed=2, nx=12, ny=12)
+    with scope() as sessions:
+        first = lmpnet.relax(network, "quartic")
+        stretched = lmpnet.relax(
+            network, "quartic", positions=stretched_positions(network, first.positions, 0.02)
+        )
+        back = lmpnet.relax(network, "quartic", positions=first.positions)
+        assert len(sessions) == 1
+        sessions[0].write_deck(tmp_path)
+    deck = (tmp_path / "relax.lmp").read_text()
+    assert "read_dump" in deck and "fix             step1 all store/state" in deck
+    _run([*library.lmp_command(), "-in", "relax.lmp"], cwd=tmp_path)
+    for n, state in enumerate((first, stretched, back), 1):
+        atoms = read_atoms(tmp_path / f"step{n}.atoms", network.n_nodes)
+        bonds = read_bonds(tmp_path / f"step{n}.bonds", network.edges)
+        np.testing.assert_array_equal(atoms["positions"], state.positions)
+        np.testing.assert_array_equal(bonds["tensions"], state.bond_forces)

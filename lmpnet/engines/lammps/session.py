@@ -305,7 +305,7 @@ class Session:
             elif kind == "read_dump":
                 _, name, positions = step
                 _write_positions(folder / name, positions)
-                deck.add("read_positions", file=name, coordinates=axes("", 3))
+                deck.add("read_positions", file=name, coordinates=axes("", dim))
         (folder / DECK_FILE).write_text(deck.text)
         return folder / DECK_FILE
 
@@ -388,7 +388,10 @@ def _write_positions(path: Path, positions: np.ndarray) -> None:
     full = np.zeros((n, 3))
     full[:, : positions.shape[1]] = positions
     rows = np.column_stack([np.arange(1, n + 1), full])
-    head = f"ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n{n}\nITEM: ATOMS id x y z\n"
+    lo, hi = full.min(axis=0) - 1.0, full.max(axis=0) + 1.0  # read with "box no": unused
+    bounds = "".join(f"{float(lo[i])!r} {float(hi[i])!r}\n" for i in range(3))
+    head = (f"ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n{n}\nITEM: BOX BOUNDS ss ss ss\n"
+            f"{bounds}ITEM: ATOMS id x y z\n")  # fmt: skip
     body = ("%d %.17g %.17g %.17g\n" * n) % tuple(rows.ravel().tolist())
     path.write_text(head + body)
 
