@@ -1,9 +1,13 @@
-"""The LAMMPS engine: data file, tables and deck written to a folder, run through ``lammps``.
+"""The LAMMPS engine: data file, tables and deck, run through ``lammps``.
 
-:func:`relax` writes ``network.data`` (the start positions), ``springs.table`` (table styles
-only) and ``relax.lmp`` into a working folder and runs the deck through the Python module with
-``lmp.file``: exactly the deck that ``lmp -in relax.lmp`` runs in that folder. The results are
-read back from the dumps the deck writes (``relax.atoms``, ``relax.bonds``) and from the log.
+:func:`relax` runs every attempt in the network's
+:class:`~lmpnet.engines.lammps.session.Session` (data file read once, starts set in memory,
+results read without files). With a ``workdir``, or for a periodic network, it writes
+``network.data`` (the start positions), ``springs.table`` (table styles only) and ``relax.lmp``
+into a working folder per attempt and runs the deck through the Python module with ``lmp.file``:
+exactly the deck that ``lmp -in relax.lmp`` runs in that folder; the results are read back from
+the dumps the deck writes (``relax.atoms``, ``relax.bonds``) and from the log. Both paths give
+the same positions, tensions and energies, bit for bit (:mod:`~lmpnet.engines.lammps.session`).
 
 Per-bond stiffness becomes bond types. With ``harmonic`` and ``class2`` the coefficients live in
 the data file and 8485 distinct types cost 0.025 s to read and nothing per iteration; with
@@ -19,7 +23,8 @@ of 3 (the energy, 1e9, is too large for its line search to rank steps of that si
 quartic bonds (``D = 1``, ``l0 = 1e-8``: ``c4 = 1e24``) it spends its whole evaluation budget
 and gets nowhere. So after every attempt lmpnet computes the residual itself (springs.py) and,
 if it is above ``ftol``, runs LAMMPS again from the best positions reached, with the same deck
-machinery (a data file of those positions; the boundary exactly where it was; the same tables):
+machinery (the atoms moved back to those positions in the session, or a data file of them; the
+boundary exactly where it was; the same tables):
 
 1. the same ``min_style`` again while an attempt lowers the force norm tenfold, and once after a
    line-search failure (a restart resets cg's conjugacy), then with ``line forcezero``: the
@@ -33,9 +38,7 @@ machinery (a data file of those positions; the boundary exactly where it was; th
    ``0.1 / sqrt(max c2)`` is 7 times too large). Fire uses forces only, so it also finishes
    where splined energies (tables with very stiff bonds) derail the line searches.
 
-Measured on the 2900-node lattice at contrast 1e6 with ``ftol = 1e-5``: harmonic, cg 3 -> cg
-1.0 -> hftn 4e-3 -> hftn -> fire 1e-5 (6051 iterations in all, 3 s); quartic, cg 8.8 -> cg ->
-hftn 0.12 -> hftn 0.10 -> fire 1e-5 (18338 iterations, 11 s).
+(The measured sequences on stiff networks are in docs/lammps-notes.md.)
 
 Each attempt is capped at ``attempt_maxeval`` force evaluations (the paper's networks need fewer
 than 2000); ``maxiter``, ``maxeval`` and ``timeout`` are budgets for all attempts together, and
