@@ -314,3 +314,53 @@ def test_straight_fibres_at_rest_report_the_clamp():
     with pytest.warns(RuntimeWarning, match="within 1e-3 rad of straight"):
         result = lmpnet.relax(net, "harmonic", engine="lammps", ftol=1e-10, strict=False)
     assert not result.converged
+
+
+# -- the session (issue 15): the bits of the files path, one instance per network ----------------
+
+SESSION_CASES = {
+    "2D harmonic": (lambda: lmpnet.make_network("II", seed=4, nx=12, ny=12), "harmonic"),
+    "2D quartic": (lambda: lmpnet.make_network("II", seed=4, nx=12, ny=12), "quartic"),
+    "3D quartic": (lambda: lmpnet.make_network("I", seed=4, dim=3, nx=4, ny=4, nz=4), "quartic"),
+    "bending": (lambda: lmpnet.make_network("II", seed=3, nx=10, ny=10).with_bending(0.1),
+                "quartic"),
+}  # fmt: skip
+
+
+def _same_bits(a, b) -> None:
+    for name in ("positions", "bond_forces", "bond_lengths"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+    np.testing.assert_array_equal(a.extras["force_vectors"], b.extras["force_vectors"])
+    assert a.energy == b.energy and a.iterations == b.iterations
+
+
+@pytest.mark.parametrize("case", SESSION_CASES, ids=list(SESSION_CASES))
+def test_a_session_gives_the_bits_of_a_data_file_per_relaxation(case, tmp_path):
+    # The files path (a workdir: data file, fresh instance and dumps per relaxation) against
+    # one session for the relaxation and both shears of the modulus.
+    from lmpnet.engines.lammps.session import scope
+    from lmpnet.shear import shear_modulus
+
+    make, law = SESSION_CASES[case]
+    net = make()
+    files = shear_modulus(net, law, rigidity=False, workdir=tmp_path)
+    with scope() as sessions:
+        live = shear_modulus(net, law, rigidity=False)
+        assert len(sessions) == 1 and len(sessions[0].states) == 4  # start + 3 minimizations
+    assert sessions[0].closed
+    for a, b in zip((files.relaxed, *files.sheared), (live.relaxed, *live.sheared), strict=True):
+        _same_bits(a, b)
+    assert files.mu == live.mu
+
+
+def test_a_session_is_closed_when_a_relaxation_fails():
+    # A table too short for the sheared start: the session refuses it and is closed at the end
+    # of the block; the next block opens a new one.
+    from lmpnet.engines.lammps.session import scope
+
+    net = lmpnet.make_network("II", seed=4, nx=10, ny=10)
+    with pytest.raises(lmpnet.ParameterError), scope() as sessions:
+        relaxed = lmpnet.relax(net, "quartic")
+        lmpnet.relax(net, "quartic", gamma=1.0, positions=relaxed.positions, bond_style="table",
+                     table_max=float(net.lengths(relaxed.positions).max()) * 1.01)  # fmt: skip
+    assert all(s.closed for s in sessions)

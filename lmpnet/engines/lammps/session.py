@@ -64,9 +64,9 @@ from lmpnet.springs import Springs
 
 __all__ = ["Session", "scope", "session_for", "usable"]
 
-SCOPE_SIZE = 2
-"""Sessions kept open in one :func:`scope` (the oldest is closed when a third opens: a loading
-to failure opens one per network its breaks leave)."""
+SCOPE_SIZE = 1
+"""Sessions kept open in one :func:`scope`: the oldest is closed when another opens (a loading
+to failure opens one per network its breaks leave; one instance's memory at a time)."""
 
 _SCOPE: contextvars.ContextVar[list | None] = contextvars.ContextVar("sessions", default=None)
 
