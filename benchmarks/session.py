@@ -11,8 +11,9 @@ and the end. Reported: medians, and the ratios the issue names.
 - ``harmonic start, files``: the same through the files path (``workdir``: a data file, a
   fresh instance and dumps per relaxation: what every relaxation paid before the session);
 - ``modulus reference`` / ``modulus lammps`` / ``modulus lammps, files``: relax +
-  ``shear_modulus`` (the whole call, error bounds included; ``rigidity=False``, the same for
-  every engine).
+  ``shear_modulus`` of the network (the whole call, error bounds included; ``rigidity=False``,
+  the same for every engine; LAMMPS with ``start="harmonic"``, its fast path, for the
+  relaxation and both shears).
 
 Usage: ``python benchmarks/session.py [--nodes 2900 99856] [--repeats 3] [--laws harmonic]``.
 Writes ``results/session.{json,md}``.
@@ -64,9 +65,11 @@ def settings(net: lmpnet.Network, law: str) -> dict:
         "modulus reference": lambda: shear_modulus(
             net, law, "reference", rigidity=False, strict=False
         ),
-        "modulus lammps": lambda: shear_modulus(net, law, rigidity=False, strict=False),
+        "modulus lammps": lambda: shear_modulus(
+            net, law, rigidity=False, strict=False, start="harmonic"
+        ),
         "modulus lammps, files": lambda: shear_modulus(
-            net, law, rigidity=False, strict=False, **files()
+            net, law, rigidity=False, strict=False, start="harmonic", **files()
         ),
     }
     return out
