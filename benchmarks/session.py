@@ -43,10 +43,11 @@ LATTICE_NODES = 2900  # the paper's class II size (nx = ny = 49 at the default s
 
 
 def network(nodes: int) -> lmpnet.Network:
-    """Class II, seed 1, about ``nodes`` nodes (the side scaled from the paper's 49)."""
+    """Class II, seed 1: the paper's (2900 nodes), else ``side x side`` sites with
+    ``side = round(sqrt(nodes))`` (99 856 = 316^2, the issue's large case)."""
     if nodes == LATTICE_NODES:
         return lmpnet.make_network("II", seed=1)
-    side = round(49 * np.sqrt(nodes / LATTICE_NODES))
+    side = round(np.sqrt(nodes))
     return lmpnet.make_network("II", seed=1, nx=side, ny=side)
 
 

@@ -314,3 +314,19 @@ def test_the_regular_lattice_splits_into_tension_and_prestress(law, total, tensi
     assert m.difference("virial") == m.mu
     lengths = m.relaxed.bond_lengths.sum()
     assert m.difference("length_weighted") == pytest.approx(m.mu * net.area / lengths, rel=1e-5)
+
+
+def test_the_error_bound_eigenvalue_is_computed_once_per_modulus(monkeypatch):
+    # relax + shear_modulus (in one LAMMPS session) asks for Springs.convexity four times
+    # (relaxed, both sheared states, error bounds); the sparse eigenvalue is computed once.
+    calls = []
+    original = Springs._smallest_interior_eigenvalue
+
+    def counted(self, interior):
+        calls.append(1)
+        return original(self, interior)
+
+    monkeypatch.setattr(Springs, "_smallest_interior_eigenvalue", counted)
+    net = lmpnet.make_network("II", seed=11, nx=13, ny=13)  # a network no other test caches
+    modulus = shear_modulus(net, "harmonic", rigidity=False)
+    assert np.isfinite(modulus.error_bound) and len(calls) == 1
