@@ -329,8 +329,13 @@ def _load(relaxed, threshold, step, max_strain, mode, until, progress, options) 
             detached.append(springs[gone])
             detached_nodes.append(nodes[np.setdiff1d(np.arange(network.n_nodes), kept_nodes)])
             network, nodes, springs = part, nodes[kept_nodes], springs[kept_springs]
-            state = relax(network, law, engine, positions=state.positions[kept_nodes],
-                          **step_options(options, f"increment-{n:04d}-round-{round_}"))
+            state = relax(
+                network,
+                law,
+                engine,
+                positions=state.positions[kept_nodes],
+                **step_options(options, f"increment-{n:04d}-round-{round_}"),
+            )
             relaxations += 1
         _row(rows, strain, peak, state, network, component, area_factor(strain))
         if network is None:  # every spring broke: nothing is left, nothing is loaded

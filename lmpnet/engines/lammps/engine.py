@@ -442,6 +442,7 @@ def _result(network, opts, best, attempts, logs, note, ftol, timings, used, work
         ),
     }  # fmt: skip
 
+
 def _record(n, opts, why, iterations, evaluations, stop, force_norm, folder=None) -> dict:
     record = {
         "attempt": n,
