@@ -15,9 +15,11 @@ the interior force vector must be at most ``ftol`` (LAMMPS's own ``ftol`` criter
 ``ftol`` is absolute, in force units. No engine gets below the round-off floor of the forces,
 which grows with the stiffness *and* with the coordinates' magnitude (:func:`force_floor`:
 ~2e-12 on the paper's networks, ~1e-6 with stiffness contrast 1e6 or bonds of initial length
-1e-8 at ``D = 1``, 35x higher when the same network sits 1000 l_tri from the origin). A
-tolerance below it is reported as not converged, with the residual reached and the floor, and
-a warning is issued before the run when ``ftol`` is far below it.
+1e-8 at ``D = 1``, 35x higher when the same network sits 1000 l_tri from the origin). The
+tolerance is decided before the run (``_tolerance``): just below the floor (down to a tenth of
+it) it is raised to the floor with a warning, so that a start already there (the exact harmonic
+start) is the answer instead of a spent budget; further below, a warning is issued and the
+result is reported as not converged, with the residual reached and the floor.
 """
 
 from __future__ import annotations
@@ -234,9 +236,10 @@ def relax(
             tilted one).
         ftol: tolerance on the 2-norm of the interior force vector (force units, absolute, as
             LAMMPS's ``minimize`` ``ftol``). Decides ``converged``. Below the round-off floor
-            (:func:`force_floor`; it scales with the stiffness) it cannot be met: a warning is
-            issued before the run when ``ftol`` is below a tenth of the floor at the start, and
-            a non-converged result says so.
+            ``F`` at the start (:func:`force_floor`; it scales with the stiffness) it cannot be
+            met: between ``F / 10`` and ``F`` it is raised to ``F`` with a warning (the result's
+            ``ftol``; ``options["ftol_requested"]`` keeps the value asked for); below ``F / 10``
+            a warning is issued before the run, and the non-converged result says so.
         strict: raise :class:`~lmpnet.errors.ConvergenceError` (carrying the result) when not
             converged; with ``strict=False`` a warning is issued and the result returned.
         start: where the engine starts: ``"positions"`` (the positions above, default) or
