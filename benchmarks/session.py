@@ -15,6 +15,9 @@ and the end. Reported: medians, and the ratios the issue names.
   the same for every engine; LAMMPS with ``start="harmonic"``, its fast path, for the
   relaxation and both shears).
 
+Every timed call starts with the per-network caches empty (:func:`cold`; ``--warm`` keeps
+them: then the exact solve reuses its LU factor and is ~3x faster at 1e5 nodes).
+
 Usage: ``python benchmarks/session.py [--nodes 2900 99856] [--repeats 3] [--laws harmonic]``.
 Writes ``results/session.{json,md}``.
 """
@@ -76,18 +79,32 @@ def settings(net: lmpnet.Network, law: str) -> dict:
     return out
 
 
-def measure(nodes: int, law: str, repeats: int) -> dict:
+def cold() -> None:
+    """Forget the per-network caches (the reference's LU factor of ``L_II``, the error-bound
+    eigenvalue): every timed call sees its network for the first time, as each realization of a
+    scene does."""
+    from lmpnet import springs
+    from lmpnet.engines import reference
+
+    reference._LU.clear()
+    springs._CONVEXITY.clear()
+
+
+def measure(nodes: int, law: str, repeats: int, warm: bool = False) -> dict:
     net = network(nodes)
     calls = settings(net, law)
-    for call in calls.values():  # warm-up: imports, caches of the first call
+    for call in calls.values():  # warm-up: imports, LAMMPS's first instance
         timed(call)
     runs: dict[str, list] = {name: [] for name in calls}
     for _ in range(repeats):
         for name, call in calls.items():
+            if not warm:
+                cold()
             _, wall, cpu = timed(call)
             runs[name].append((wall, cpu))
     return {
         "nodes": net.n_nodes, "edges": net.n_edges, "law": law,
+        "caches": "warm" if warm else "cold",
         "median": {name: {"wall": median(w for w, _ in r), "cpu": median(c for _, c in r)}
                    for name, r in runs.items()},
         "runs": runs,
@@ -116,7 +133,8 @@ def report(records: list[dict], load: dict) -> str:
     return (
         "# The LAMMPS session against the exact solve (benchmarks/session.py)\n\n"
         f"Load average (1, 5, 15 min) at the start {load['start']}, at the end {load['end']}. "
-        "Medians of interleaved repeats, one process on one core.\n\n" + table + "\n"
+        f"Medians of interleaved repeats, one process on one core; caches {records[0]['caches']} "
+        "(the reference's LU factor and the error-bound eigenvalue).\n\n" + table + "\n"
     )
 
 
@@ -125,10 +143,13 @@ def main(argv=None) -> None:
     parser.add_argument("--nodes", type=int, nargs="+", default=[LATTICE_NODES])
     parser.add_argument("--laws", nargs="+", default=["harmonic"])
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument(
+        "--warm", action="store_true", help="keep the per-network caches (default: cold)"
+    )
     parser.add_argument("--out", type=Path, default=Path(__file__).resolve().parent / "results")
     args = parser.parse_args(argv)
     load = {"start": [round(v, 2) for v in os.getloadavg()]}
-    records = [measure(n, law, args.repeats) for n in args.nodes for law in args.laws]
+    records = [measure(n, law, args.repeats, args.warm) for n in args.nodes for law in args.laws]
     load["end"] = [round(v, 2) for v in os.getloadavg()]
     args.out.mkdir(parents=True, exist_ok=True)
     save_json(args.out / "session.json", {"load": load, "records": records})
