@@ -24,8 +24,12 @@ import pytest
 
 import lmpnet
 import lmpnet.store
+import lmpnet.store.store
 from lmpnet.network import Network
-from lmpnet.records import (
+from lmpnet.relaxation import Relaxed
+from lmpnet.shear import shear_modulus, stress
+from lmpnet.store import Store, environment, provenance, realization_key
+from lmpnet.store.records import (
     mapping_to_record,
     modulus_to_record,
     record_to_arrays,
@@ -33,9 +37,6 @@ from lmpnet.records import (
     record_to_relaxed,
     relaxed_to_record,
 )
-from lmpnet.relaxation import Relaxed
-from lmpnet.shear import shear_modulus, stress
-from lmpnet.store import Store, environment, realization_key
 
 SCENE = '[network]\nkind = "I"\nseeds = [0, 1, 2]\n# the text is kept verbatim: é, µ, tabs\t\n\n'
 
@@ -300,7 +301,7 @@ def test_provenance_and_scene_are_kept(tmp_path):
 
 
 def test_docstring_example():
-    result = doctest.testmod(lmpnet.store, optionflags=doctest.ELLIPSIS, raise_on_error=False)
+    result = doctest.testmod(lmpnet.store.store, optionflags=doctest.ELLIPSIS, raise_on_error=False)
     assert result.attempted > 0 and result.failed == 0
 
 
@@ -332,7 +333,7 @@ def test_orphaned_temporaries_of_dead_writers_are_swept(tmp_path):
         text=True,
         check=True,
     )
-    host = lmpnet.store._host()
+    host = provenance.host()
     tmp = tmp_path / "run.h5.d" / "tmp"
     orphan = tmp / f"k~{int(dead.stdout)}~{host}~0000.tmp"
     mine = tmp / f"k~{os.getpid()}~{host}~0000.tmp"
@@ -503,7 +504,7 @@ def test_sigkill_mid_ensemble_then_resume(tmp_path):
     store = Store(path)
     assert _check_intact(store, expected) == set(expected)
     assert set(store.failures()) == {"seed_00007", "seed_00017"}
-    resumed = f"{lmpnet.store.socket.gethostname()}:{pid}"
+    resumed = f"{provenance.socket.gethostname()}:{pid}"
     for key in store.done():  # what was committed before was not recomputed
         assert (store.read_realization(key).info["written_by"] == resumed) == (key not in before)
 
