@@ -33,6 +33,7 @@ nav:
   - Overview: index.md
   - Concepts: concepts.md
   - Command line, scenes, store: scenes.md
+  - The results store: store.md
   - Your own network: own-network.md
   - The paper and lmpnet: figures/REPRODUCTION.md
   - Results: figures/RESULTS.md

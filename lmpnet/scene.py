@@ -110,6 +110,7 @@ from lmpnet.network import Network
 from lmpnet.relaxation import ENGINES, STARTS, Relaxed, relax
 from lmpnet.shear import AVERAGES, shear_modulus, stress_strain
 from lmpnet.springs import LAWS, Springs
+from lmpnet.store.records import network_to_mapping, relaxed_to_mapping
 
 try:
     import tomllib
@@ -1072,27 +1073,15 @@ def _record(r: Relaxed) -> dict[str, Any]:
 
 def _generate(scene, plan_, seed, state):
     net = state["network"] = build_network(scene, seed)
-    names = ("positions", "edges", "boundary", "k", "l0", "rest_length", "stiffness_disorder")
-    optional = {"images": net.images, "tilt": net.tilt} if net.periodic else {}
-    if net.n_angles:  # bent: the angles are part of the network
-        optional.update(angles=net.angles, bending_k=net.bending_k, theta0=net.theta0)
-    if net.held_positions is not None:  # held elsewhere than at positions
-        optional["held_positions"] = net.held_positions
-    return {"kind": net.kind, "params": dict(net.params), "n_nodes": net.n_nodes,
-            "n_edges": net.n_edges, "cell": net.cell, "area": net.area, "seed": net.seed,
-            "l_tri": net.l_tri, **optional,
-            **{name: getattr(net, name) for name in names}}  # fmt: skip
+    return {**network_to_mapping(net), "n_nodes": net.n_nodes, "n_edges": net.n_edges,
+            "area": net.area}  # fmt: skip
 
 
 def _relax(scene, plan_, seed, state):
     law, engine = scene.law.name, scene.engine.name
     r = state["relaxed"] = relax(state["network"], law, engine, **plan_.relax_options)
-    out = {**_record(r), "positions": r.positions, "evaluations": r.evaluations,
-           "stop_reason": r.stop_reason, "timings": dict(r.timings), "options": dict(r.options),
-           "log": r.log, "law": r.law, "engine": r.engine, "ftol": r.ftol}  # fmt: skip
-    if plan_.needs_per_bond_output:
-        out["bond_forces"] = r.bond_forces
-    return out
+    per_bond = ("bond_forces",) if plan_.needs_per_bond_output else ()
+    return relaxed_to_mapping(r, network=False, per_bond=per_bond, extras=False)
 
 
 def _shear_modulus(scene, plan_, seed, state):
