@@ -262,7 +262,8 @@ def relaxed_to_record(
         network: include the network under ``network/`` (leave it out for stages that share
             the realization's network).
     """
-    fields = relaxed_to_mapping(relaxed, network=False)
+    fields = relaxed_to_mapping(relaxed, network=network)
+    fields.pop("network", None)  # written as network_to_record's record below
     arrays = {name: fields.pop(name) for name in ("positions", *PER_BOND, "log") if name in fields}
     attrs: dict[str, Any] = {}
     for group in ("extras", "simulated"):
