@@ -62,6 +62,11 @@ _UNITS: dict[str, tuple[str, str]] = {
     "relax/evaluations": (ONE, "force evaluations"),
     "relax/converged": (ONE, "force_norm <= ftol"),
     "relax/stop_reason": (TEXT, "why the engine stopped"),
+    "relax/law": (TEXT, "the spring law relaxed"),
+    "relax/engine": (TEXT, "the engine that relaxed it"),
+    "relax/ftol": (FORCE, "the tolerance asked for on force_norm"),
+    "relax/gamma": (ONE, "simple-shear strain of the boundary (0: a plain relaxation)"),
+    "relax/network_tilt": (LENGTH, "the periodic cell's tilt of a sheared state"),
     # samples (a pooled sample has the same units)
     "lengths/relaxed": (LENGTH, "relaxed bond lengths l1"),
     "lengths/initial": (LENGTH, "initial bond lengths l0"),
@@ -159,6 +164,9 @@ _UNITS: dict[str, tuple[str, str]] = {
     # the run's own
     "seconds": ("s", "wall time of the realization in its worker"),
     "seed": (ONE, "the random seed"),
+    # what an ensemble summary left out of a pooled sample (measure.collapsed = "exclude")
+    "excluded/count": (ONE, "collapsed values left out (at or below the tolerance)"),
+    "excluded/of": (ONE, "values in the pooled sample before"),
 }
 _SAMPLE_UNITS = {"lengths": LENGTH, "pores": "A0", "stretches": ONE}
 """The units of the location and scale of a law fitted to each ranked sample."""
@@ -174,6 +182,12 @@ def describe(path: str) -> tuple[str, str] | None:
         return None
     if parts[0] == "timings":
         return ("s", f"seconds of the stage {parts[-1]}")
+    if len(parts) >= 2 and parts[-2] == "timings":  # an engine's own, e.g. relax/timings/parse
+        return ("s", f"seconds of the step {parts[-1]}")
+    if parts[0] == "excluded" and len(parts) >= 3:  # excluded/<measure>/<sample>/<figure>
+        if parts[-1] == "tolerance":
+            return (_SAMPLE_UNITS.get(parts[1], ONE), "values at or below it are collapsed")
+        return _UNITS.get(f"excluded/{parts[-1]}")
     if parts[0] == "rank" and len(parts) >= 2 and parts[-1] in ("loc", "scale"):
         return (_SAMPLE_UNITS.get(parts[1], ONE), f"{parts[-1]} of the fitted law")
     if parts[0] == "statistics_table" and parts[-1].endswith("_std"):

@@ -49,7 +49,7 @@ def store(tmp_path_factory):
 
 def _groups(f):
     out = {}
-    f.visititems(lambda name, obj: out.setdefault(name, obj))
+    f.visititems(lambda name, obj: out.__setitem__(name, obj))  # None: visititems goes on
     return out
 
 

@@ -157,7 +157,8 @@ def write_tree(group: h5py.Group, arrays: Mapping[str, Any], attrs: Mapping[str,
         if isinstance(value, str):
             if "\x00" in value:
                 raise ValueError(f"array {path!r}: a string dataset cannot hold NUL characters")
-            group.create_dataset(path, data=value, dtype=h5py.string_dtype())
+            dataset = group.create_dataset(path, data=value, dtype=h5py.string_dtype())
+            _describe(dataset, path)  # a scalar string (a LAMMPS log) is described too
             continue
         array = np.asarray(value)
         if array.dtype.kind == "U":
