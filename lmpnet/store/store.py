@@ -324,7 +324,7 @@ class Store:
 
         Args:
             arrays, attrs: the record (as for :meth:`write_realization`), e.g.
-                :func:`lmpnet.records.mapping_to_record` of the summarized ensemble.
+                :func:`lmpnet.store.records.mapping_to_record` of the summarized ensemble.
         """
         self._commit(self._summary_file, "summary", dict(arrays), dict(attrs or {}), {})
 
