@@ -170,3 +170,24 @@ def test_a_relaxed_record_is_the_relaxed_layout(network):
     assert record_to_mapping(arrays, attrs).keys() == layout.keys()
     assert set(PER_BOND) <= set(arrays) and "network/positions" in arrays
     assert isinstance(attrs["timings"], dict)  # a setting is one JSON attribute in a record
+
+
+def test_a_relax_stage_without_its_law_takes_the_stores_scene(tmp_path):
+    # relax stages written before they recorded law, engine and ftol: the store's scene says them
+    text = SCENE_8 + '[law]\nname = "quartic"\n[engine]\nname = "reference"\nftol = 1e-9\n'
+    network = lmpnet.make_network("I", seed=0, nx=8, ny=8)
+    relaxed = lmpnet.relax(network, "quartic", "reference", ftol=1e-9)
+    relax = _old_relax_stage(relaxed, per_bond=False)
+    for name in ("law", "engine", "ftol"):
+        del relax[name]
+    store = Store.create(tmp_path / "run.h5", text)
+    stages = {"generate": _old_generate_stage(network), "relax": relax}
+    store.write_realization("seed_00000", *mapping_to_record(stages))
+    got = store.read_realization("seed_00000").relaxed()
+    assert (got.law, got.engine, got.ftol) == ("quartic", "reference", 1e-9)
+    assert np.array_equal(got.positions, relaxed.positions)
+    scale = np.abs(relaxed.bond_forces).max()  # recomputed at the positions: round-off apart
+    assert np.allclose(got.bond_forces, relaxed.bond_forces, rtol=0, atol=1e-12 * scale)
+    alone = Store(tmp_path / "run.h5").read_realization("seed_00000")
+    with pytest.raises(KeyError, match="does not say which law"):
+        type(alone)(alone.key, alone.status, alone.arrays, alone.attrs, alone.info).relaxed()
