@@ -19,40 +19,39 @@ when the network is created, so a :class:`Network` that exists is a valid one.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
 import numpy as np
-import scipy.sparse as sp
-from scipy.sparse.csgraph import connected_components
 
-from lmpnet.angles import DEFAULT_MAX_DEVIATION, angles_at, choose_angles
+from lmpnet.angles import DEFAULT_MAX_DEVIATION, choose_angles
 from lmpnet.errors import NetworkError
+from lmpnet.graphs import from_graph, to_graph
+from lmpnet.network_checks import (
+    box,
+    check_angles,
+    check_boundary,
+    check_cell,
+    check_each,
+    check_edges,
+    check_held,
+    check_held_positions,
+    check_l_tri,
+    check_lengths,
+    check_periodic,
+    check_positions,
+    check_stiffness,
+    check_two_d_only,
+    edge_keys,
+    finite_rows,
+    frozen,
+    has_edges,
+    per_item,
+)
 
 __all__ = ["Network"]
-
-
-def _frozen(array: np.ndarray) -> np.ndarray:
-    array = np.array(array, copy=True)
-    array.setflags(write=False)
-    return array
-
-
-def _per_edge(name: str, value, n_edges: int, dtype, default, per: str = "edge") -> np.ndarray:
-    if value is None:
-        value = default
-    array = np.asarray(value, dtype=dtype)
-    if array.ndim == 0:
-        array = np.full(n_edges, array, dtype=dtype)
-    if array.shape != (n_edges,):
-        raise NetworkError(f"{name}.shape = {array.shape}; expected ({n_edges},) (one per {per})")
-    return array
-
-
-def _first_bad(mask: np.ndarray) -> int:
-    return int(np.flatnonzero(mask)[0])
 
 
 @dataclass(frozen=True, eq=False)
@@ -117,145 +116,33 @@ class Network:
     held_positions: np.ndarray | None = None
 
     def __post_init__(self) -> None:
-        set_ = object.__setattr__
-        positions = np.asarray(self.positions, dtype=float)
-        if positions.ndim != 2 or positions.shape[1] not in (2, 3):
-            raise NetworkError(f"positions.shape = {positions.shape}; expected (N, 2) or (N, 3)")
-        dim = positions.shape[1]
-        n = positions.shape[0]
-        bad = ~np.isfinite(positions).all(axis=1)
-        if bad.any():
-            i = _first_bad(bad)
-            raise NetworkError(
-                f"positions[{i}] = {positions[i].tolist()} is not finite "
-                f"({int(bad.sum())} non-finite node(s))"
-            )
-        edges = np.asarray(self.edges)
-        if edges.size == 0:
-            raise NetworkError("edges is empty: a network needs at least one spring")
-        if edges.ndim != 2 or edges.shape[1] != 2:
-            raise NetworkError(f"edges.shape = {edges.shape}; expected (E, 2)")
-        if not np.issubdtype(edges.dtype, np.integer):
-            raise NetworkError(f"edges.dtype = {edges.dtype}; expected an integer type")
-        edges = edges.astype(np.int64)
-        out = (edges < 0) | (edges >= n)
-        if out.any():
-            b = _first_bad(out.any(axis=1))
-            raise NetworkError(f"edges[{b}] = {edges[b].tolist()} is out of range [0, {n})")
-        loops = edges[:, 0] == edges[:, 1]
-        if loops.any():
-            b = _first_bad(loops)
-            raise NetworkError(f"edges[{b}] = {edges[b].tolist()} is a self-loop")
-        key = np.sort(edges, axis=1)
-        key = key[:, 0] * n + key[:, 1]
-        _, counts = np.unique(key, return_counts=True)
-        if (counts > 1).any():
-            dup_key = np.unique(key)[counts > 1][0]
-            where = np.flatnonzero(key == dup_key)
-            raise NetworkError(
-                f"edges{where.tolist()} repeat the edge {edges[where[0]].tolist()} "
-                f"({int((counts > 1).sum())} repeated edge(s))"
-            )
-        boundary = np.asarray(self.boundary)
-        if boundary.shape != (n,):
-            raise NetworkError(f"boundary.shape = {boundary.shape}; expected ({n},)")
-        if boundary.dtype != bool:
-            raise NetworkError(f"boundary.dtype = {boundary.dtype}; expected bool")
-        if not boundary.any():
-            raise NetworkError("boundary has no True entry: no node is held, nothing fixes the net")
-
-        e = edges.shape[0]
-        k = _per_edge("k", self.k, e, float, 1.0)
-        bad = ~(np.isfinite(k) & (k > 0))
-        if bad.any():
-            b = _first_bad(bad)
-            raise NetworkError(f"k[{b}] = {float(k[b])!r}; spring constants must be finite and > 0")
-        images, shifts = self._check_periodic(edges.shape[0])
+        positions = check_positions(self.positions)
+        n, dim = positions.shape
+        edges = check_edges(self.edges, n)
+        boundary = check_boundary(self.boundary, n)
+        k = check_stiffness(self.k, len(edges))
+        images, shifts = check_periodic(self.images, self.tilt, self.cell, len(edges))
         vectors = positions[edges[:, 1]] - positions[edges[:, 0]]
         lengths = np.linalg.norm(vectors if shifts is None else vectors + shifts, axis=1)
-        l0 = _per_edge("l0", self.l0, e, float, lengths)
-        bad = ~(np.isfinite(l0) & (l0 >= 0))
-        if bad.any():
-            b = _first_bad(bad)
-            raise NetworkError(
-                f"l0[{b}] = {float(l0[b])!r}; initial lengths must be finite and >= 0"
-            )
-        rest = _per_edge("rest_length", self.rest_length, e, float, 0.0)
-        bad = ~(np.isfinite(rest) & (rest >= 0))
-        if bad.any():
-            b = _first_bad(bad)
-            raise NetworkError(f"rest_length[{b}] = {float(rest[b])!r}; must be finite and >= 0")
-        sd = _per_edge("stiffness_disorder", self.stiffness_disorder, e, bool, False)
-        bad = sd & (l0 <= 0)
-        if bad.any():
-            b = _first_bad(bad)
-            raise NetworkError(
-                f"l0[{b}] = {float(l0[b])!r} with stiffness_disorder[{b}] = True: k/l0 is "
-                "undefined for a zero initial length"
-            )
-
-        names = _CELL_NAMES[dim]
-        if self.cell is None:
-            lo, hi = positions.min(axis=0), positions.max(axis=0)
-            cell = tuple(float(c) for c in (*lo, *hi))
-        else:
-            cell = tuple(float(c) for c in self.cell)
-            if len(cell) != 2 * dim or not np.isfinite(cell).all():
-                raise NetworkError(f"cell = {self.cell!r}; expected finite ({', '.join(names)})")
-        if not all(cell[dim + a] > cell[a] for a in range(dim)):
-            given = "" if self.cell is not None else " (the bounding box of positions: pass cell)"
-            raise NetworkError(f"cell = {cell}{given}; expected every hi > lo ({', '.join(names)})")
-        if dim == 3 and (self.images is not None or (self.angles is not None
-                                                     and np.size(self.angles))):  # fmt: skip
-            raise NetworkError("a 3D network can be neither periodic nor bent (images, angles: "
-                               "2D only)")  # fmt: skip
-        if not (np.isfinite(self.l_tri) and self.l_tri > 0):
-            raise NetworkError(f"l_tri = {self.l_tri!r}; expected a finite length > 0")
-
-        _check_held(n, edges, boundary)
-        held_positions = _check_held_positions(self.held_positions, int(boundary.sum()), dim)
-        angles, bending_k, theta0 = _check_angles(
-            n, edges, positions, self.angles, self.bending_k, self.theta0
+        l0, rest, sd = check_lengths(self.l0, self.rest_length, self.stiffness_disorder, lengths)
+        cell = check_cell(self.cell, positions)
+        check_two_d_only(dim, self.images, self.angles)
+        l_tri = check_l_tri(self.l_tri)
+        check_held(n, edges, boundary)
+        held_positions = check_held_positions(self.held_positions, int(boundary.sum()), dim)
+        angles, bending_k, theta0 = check_angles(
+            n, edges, positions, self.angles, self.bending_k, self.theta0, images is not None
         )
-        if len(angles) and images is not None:
-            raise NetworkError(
-                f"{len(angles)} angle(s) on a periodic network: bending measures its arms from "
-                "the positions, not across the cell's sides; bend a network held at its boundary"
-            )
-
-        set_(self, "positions", _frozen(positions))
-        set_(self, "edges", _frozen(edges))
-        set_(self, "boundary", _frozen(boundary))
-        set_(self, "k", _frozen(k))
-        set_(self, "l0", _frozen(l0))
-        set_(self, "rest_length", _frozen(rest))
-        set_(self, "stiffness_disorder", _frozen(sd))
-        set_(self, "cell", cell)
-        set_(self, "params", MappingProxyType(dict(self.params)))
-        set_(self, "l_tri", float(self.l_tri))
-        set_(self, "angles", _frozen(angles))
-        set_(self, "bending_k", _frozen(bending_k))
-        set_(self, "theta0", _frozen(theta0))
-        set_(self, "images", None if images is None else _frozen(images))
-        set_(self, "tilt", float(self.tilt))
-        set_(self, "held_positions", None if held_positions is None else _frozen(held_positions))
-
-    def _check_periodic(self, n_edges: int) -> tuple[np.ndarray | None, np.ndarray | None]:
-        """``images`` checked (int64) and the shifts they make, or ``(None, None)``."""
-        if not np.isfinite(self.tilt):
-            raise NetworkError(f"tilt = {self.tilt!r}; expected a finite number")
-        if self.images is None:
-            if self.tilt != 0:
-                raise NetworkError(f"tilt = {self.tilt!r} needs a periodic network (images)")
-            return None, None
-        if self.cell is None:
-            raise NetworkError("a periodic network (images given) needs its cell")
-        images = np.asarray(self.images)
-        if images.shape != (n_edges, 2) or not np.issubdtype(images.dtype, np.integer):
-            raise NetworkError(f"images: shape {images.shape}, dtype {images.dtype}; expected "
-                               f"({n_edges}, 2) integers (one cell shift per edge)")  # fmt: skip
-        images = images.astype(np.int64)
-        return images, images @ _box(self.cell, self.tilt)
+        arrays = {"positions": positions, "edges": edges, "boundary": boundary, "k": k, "l0": l0,
+                  "rest_length": rest, "stiffness_disorder": sd, "angles": angles,
+                  "bending_k": bending_k, "theta0": theta0, "images": images,
+                  "held_positions": held_positions}  # fmt: skip
+        for name, value in arrays.items():
+            object.__setattr__(self, name, None if value is None else frozen(value))
+        scalars = {"cell": cell, "params": MappingProxyType(dict(self.params)), "l_tri": l_tri,
+                   "tilt": float(self.tilt)}  # fmt: skip
+        for name, value in scalars.items():
+            object.__setattr__(self, name, value)
 
     # -- sizes and derived per-node / per-edge quantities ------------------------------------
 
@@ -295,7 +182,7 @@ class Network:
     @property
     def box(self) -> np.ndarray:
         """``(2, 2)`` the periodic cell's vectors as rows: ``a = (Lx, 0)``, ``b = (tilt, Ly)``."""
-        return _box(self.cell, self.tilt)
+        return box(self.cell, self.tilt)
 
     @property
     def shifts(self) -> np.ndarray | None:
@@ -395,14 +282,11 @@ class Network:
         elif pairs != "straight":
             raise NetworkError(f"max_deviation = {max_deviation!r} is for pairs = 'straight' only")
         chosen = choose_angles(self.positions, self.edges, pairs, max_deviation)
-        kb = _per_edge("kb", kb, len(chosen), float, 0.0, per="chosen angle")
-        bad = ~(np.isfinite(kb) & (kb >= 0))
-        if bad.any():
-            a = _first_bad(bad)
-            raise NetworkError(f"kb[{a}] = {float(kb[a])!r}; bending stiffness must be >= 0")
+        kb = per_item("kb", kb, len(chosen), float, 0.0, per="chosen angle")
+        check_each("kb", kb, np.isfinite(kb) & (kb >= 0), "bending stiffness must be >= 0")
         keep = kb > 0
         if theta0 is not None:
-            theta0 = _per_edge("theta0", theta0, len(chosen), float, 0.0, "chosen angle")[keep]
+            theta0 = per_item("theta0", theta0, len(chosen), float, 0.0, "chosen angle")[keep]
         return dataclasses.replace(self, angles=chosen[keep], bending_k=kb[keep], theta0=theta0)
 
     def keep_edges(self, keep: np.ndarray, **changes) -> Network:
@@ -430,8 +314,8 @@ class Network:
             per_edge += ("images",)
         selected = {name: getattr(self, name)[keep] for name in per_edge}
         if self.n_angles and angles:
-            kept = _edge_keys(selected["edges"], self.n_nodes)
-            whole = _has_edges(kept, self.angles[:, [0, 1]], self.n_nodes) & _has_edges(
+            kept = edge_keys(selected["edges"], self.n_nodes)
+            whole = has_edges(kept, self.angles[:, [0, 1]], self.n_nodes) & has_edges(
                 kept, self.angles[:, [1, 2]], self.n_nodes
             )
             selected.update(
@@ -466,11 +350,7 @@ class Network:
         x = np.asarray(positions, dtype=float)
         if x.shape != self.positions.shape:
             raise NetworkError(f"{name}.shape = {x.shape}; expected {self.positions.shape}")
-        bad = ~np.isfinite(x).all(axis=1)
-        if bad.any():
-            i = _first_bad(bad)
-            raise NetworkError(f"{name}[{i}] = {x[i].tolist()} is not finite")
-        return x
+        return finite_rows(name, x)
 
     # -- export ------------------------------------------------------------------------------
 
@@ -492,65 +372,44 @@ class Network:
         back with ``Network.from_networkx(graph, pos={v: (d["x"], d["y"]) for v, d in
         graph.nodes(data=True)})``.
         """
-        import networkx as nx
-
-        x = self.positions if positions is None else self.check_positions(positions)
-        if plain:
-            return self._plain_graph(self.to_networkx(positions))
-        tilt = {"tilt": self.tilt} if self.periodic else {}
-        graph = nx.Graph(kind=self.kind, seed=self.seed, cell=self.cell, **tilt)
-        held_at = {}
-        if self.held_positions is not None:  # where held nodes are held, when not where they are
-            held_at = dict(zip(np.flatnonzero(self.boundary).tolist(),
-                               map(tuple, self.held_positions.tolist()), strict=True))  # fmt: skip
-        for i in range(self.n_nodes):
-            at = {"held_at": held_at[i]} if i in held_at else {}
-            graph.add_node(i, pos=tuple(map(float, x[i])), boundary=bool(self.boundary[i]), **at)
-        for b, (i, j) in enumerate(self.edges.tolist()):
-            image = {} if self.images is None else {"image": tuple(self.images[b].tolist())}
-            graph.add_edge(
-                i,
-                j,
-                index=b,
-                k=float(self.k[b]),
-                l0=float(self.l0[b]),
-                rest_length=float(self.rest_length[b]),
-                stiffness_disorder=bool(self.stiffness_disorder[b]),
-                **image,
-            )
-        if positions is not None:  # the lengths at these positions (a relaxed state's)
-            lengths = self.lengths(x).tolist()
-            for b, (i, j) in enumerate(self.edges.tolist()):
-                graph.edges[i, j]["length"] = lengths[b]
-        return graph
-
-    @staticmethod
-    def _plain_graph(graph):
-        axes = "xyz"
-
-        def spread(data: dict, name: str, prefix: str, names=axes) -> None:
-            value = data.pop(name, None)
-            if value is not None:
-                data.update({f"{prefix}{names[a]}": v for a, v in enumerate(value)})
-
-        for _, data in graph.nodes(data=True):
-            spread(data, "pos", "")
-            spread(data, "held_at", "held_")
-        for _, _, data in graph.edges(data=True):
-            spread(data, "image", "image_")
-        spread(graph.graph, "cell", "cell_", names="0123456")
-        if graph.graph.get("seed") is None:
-            graph.graph.pop("seed", None)
-        return graph
+        return to_graph(self, positions, plain)
 
     @classmethod
-    def from_networkx(cls, graph, pos="pos", **options) -> Network:
-        """A network from a ``networkx`` graph, the inverse of :meth:`to_networkx`; see
-        :func:`lmpnet.readers.from_networkx` for ``pos`` and the ``options`` (``boundary``,
-        ``strict``, ``cell``, ``k``, ``rest_length``)."""
-        from lmpnet.readers import from_networkx
+    def from_networkx(
+        cls,
+        graph,
+        pos: str | Mapping | None = "pos",
+        *,
+        boundary=None,
+        strict: bool = False,
+        cell: Sequence[float] | None = None,
+        k: str | float = "k",
+        rest_length: str | float = "rest_length",
+        l_tri: float = 1.0,
+    ) -> Network:
+        """A network from a ``networkx`` graph: the inverse of :meth:`to_networkx`.
 
-        return from_networkx(graph, pos, **options)
+        Nodes are taken in the graph's order; the file identifiers in error messages are the
+        node labels. A graph from elsewhere is read as a file is (:mod:`lmpnet.assembly`): its
+        boundary chosen by a rule, the nodes and pieces that nothing holds dropped (warned, or
+        refused with ``strict``).
+
+        Args:
+            graph: an undirected graph (a ``MultiGraph``'s parallel edges are one edge, error).
+            pos: the node attribute holding coordinates (``(x, y)`` or ``(x, y, z)``), or a
+                mapping ``node -> coordinates`` (as ``networkx.spring_layout`` returns).
+            boundary: the rule (:class:`~lmpnet.assembly.Boundary`, a rule name or a mask);
+                default: the nodes' ``boundary`` attribute when every node has one (as
+                :meth:`to_networkx` writes), else a layer of width 1 at the cell's sides.
+                ``"periodic"``: a periodic cell, ``cell`` (or the graph's ``cell``) with the
+                graph's ``tilt`` attribute; each edge is its nodes' closest image.
+            strict: refuse nodes that touch no held node instead of dropping them.
+            cell: default the graph's ``cell`` attribute, else the bounding box of the nodes.
+            k, rest_length: edge attribute names (edges without it get 1 and 0) or numbers.
+            l_tri: the length unit the measures use.
+        """
+        return from_graph(cls, graph, pos, boundary=boundary, strict=strict, cell=cell, k=k,
+                          rest_length=rest_length, l_tri=l_tri)  # fmt: skip
 
     def __reduce__(self):
         # Pickle (for worker processes) through the validating constructor; proxies become dicts.
@@ -565,126 +424,5 @@ class Network:
         )
 
 
-_CELL_NAMES = {2: ("xlo", "ylo", "xhi", "yhi"), 3: ("xlo", "ylo", "zlo", "xhi", "yhi", "zhi")}
-
-
-def _box(cell, tilt: float) -> np.ndarray:
-    xlo, ylo, xhi, yhi = cell
-    return np.array([[xhi - xlo, 0.0], [tilt, yhi - ylo]])
-
-
 def _rebuild(cls, values):
     return cls(**values)
-
-
-def _edge_keys(edges: np.ndarray, n: int) -> np.ndarray:
-    """Sorted unique keys ``min * n + max`` of undirected edges."""
-    return np.sort(np.minimum(edges[:, 0], edges[:, 1]) * n + np.maximum(edges[:, 0], edges[:, 1]))
-
-
-def _has_edges(keys: np.ndarray, pairs: np.ndarray, n: int) -> np.ndarray:
-    """``(P,)`` bool: is each node pair ``(P, 2)`` an edge (``keys`` from :func:`_edge_keys`)?"""
-    if len(keys) == 0:
-        return np.zeros(len(pairs), dtype=bool)
-    query = np.minimum(pairs[:, 0], pairs[:, 1]) * n + np.maximum(pairs[:, 0], pairs[:, 1])
-    where = np.clip(np.searchsorted(keys, query), 0, len(keys) - 1)
-    return keys[where] == query
-
-
-def _check_angles(n, edges, positions, angles, bending_k, theta0):
-    """Validated ``angles (A, 3)``, ``bending_k (A,)``, ``theta0 (A,)`` (module docstring)."""
-    angles = np.empty((0, 3), dtype=np.int64) if angles is None else np.asarray(angles)
-    if angles.size == 0:
-        angles = np.empty((0, 3), dtype=np.int64)
-    if angles.ndim != 2 or angles.shape[1] != 3:
-        raise NetworkError(f"angles.shape = {angles.shape}; expected (A, 3)")
-    if not np.issubdtype(angles.dtype, np.integer):
-        raise NetworkError(f"angles.dtype = {angles.dtype}; expected an integer type")
-    angles = angles.astype(np.int64)
-    n_angles = len(angles)
-    if n_angles == 0 and bending_k is not None and np.ndim(bending_k) == 0 and theta0 is None:
-        return angles, np.empty(0), np.empty(0)  # no bending: nothing to check or pay for
-    out = (angles < 0) | (angles >= n)
-    if out.any():
-        a = _first_bad(out.any(axis=1))
-        raise NetworkError(f"angles[{a}] = {angles[a].tolist()} is out of range [0, {n})")
-    same = angles[:, 0] == angles[:, 2]
-    if same.any():
-        a = _first_bad(same)
-        raise NetworkError(f"angles[{a}] = {angles[a].tolist()} has the same arm twice")
-    keys = _edge_keys(edges, n)
-    for arm, cols in (("(i, c)", [0, 1]), ("(c, j)", [1, 2])):
-        missing = ~_has_edges(keys, angles[:, cols], n)
-        if missing.any():
-            a = _first_bad(missing)
-            raise NetworkError(
-                f"angles[{a}] = {angles[a].tolist()}: its arm {arm} = "
-                f"{angles[a, cols].tolist()} is not an edge"
-            )
-    if n_angles:
-        key = np.column_stack(
-            [angles[:, 1], angles[:, [0, 2]].min(axis=1), angles[:, [0, 2]].max(axis=1)]
-        )
-        order = np.lexsort(key.T[::-1])  # by centre, then the two arms (faster than unique)
-        same = (key[order[1:]] == key[order[:-1]]).all(axis=1)
-        if same.any():
-            repeated = key[order[_first_bad(same)]]
-            where = np.flatnonzero((key == repeated).all(axis=1))
-            raise NetworkError(
-                f"angles{where.tolist()} repeat the angle {angles[where[0]].tolist()} "
-                f"({int(same.sum())} repeat(s))"
-            )
-    kb = _per_edge("bending_k", bending_k, n_angles, float, 1.0, per="angle")
-    bad = ~(np.isfinite(kb) & (kb > 0))
-    if bad.any():
-        a = _first_bad(bad)
-        raise NetworkError(f"bending_k[{a}] = {float(kb[a])!r}; must be finite and > 0")
-    if theta0 is None:
-        theta0 = angles_at(positions, angles)
-    theta0 = _per_edge("theta0", theta0, n_angles, float, 0.0, per="angle")
-    bad = ~(np.isfinite(theta0) & (theta0 >= 0) & (theta0 <= np.pi))
-    if bad.any():
-        a = _first_bad(bad)
-        raise NetworkError(f"theta0[{a}] = {float(theta0[a])!r}; expected radians in [0, pi]")
-    return angles, kb, theta0
-
-
-def _check_held_positions(held, n_held: int, dim: int) -> np.ndarray | None:
-    """``held_positions`` as a ``(n_held, dim)`` finite float array, or None."""
-    if held is None:
-        return None
-    held = np.asarray(held, dtype=float)
-    if held.shape != (n_held, dim):
-        raise NetworkError(f"held_positions.shape = {held.shape}; expected ({n_held}, {dim}) "
-                           "(one row per held node, in node order)")  # fmt: skip
-    bad = ~np.isfinite(held).all(axis=1)
-    if bad.any():
-        i = _first_bad(bad)
-        raise NetworkError(f"held_positions[{i}] = {held[i].tolist()} is not finite")
-    return held
-
-
-def _check_held(n: int, edges: np.ndarray, boundary: np.ndarray) -> None:
-    """Raise if an interior node is isolated or in a piece touching no boundary node."""
-    adjacency = sp.coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
-    n_pieces, labels = connected_components(adjacency, directed=False)
-    held = np.zeros(n_pieces, dtype=bool)
-    held[labels[boundary]] = True
-    floppy = ~held[labels]
-    if not floppy.any():
-        return
-    degree = np.bincount(edges.ravel(), minlength=n)
-    isolated = floppy & (degree == 0)
-    if isolated.any():
-        i = _first_bad(isolated)
-        raise NetworkError(
-            f"node {i} is interior and has no edge ({int(isolated.sum())} isolated interior "
-            "node(s)): nothing holds it"
-        )
-    piece = labels[_first_bad(floppy)]
-    members = np.flatnonzero(labels == piece)
-    raise NetworkError(
-        f"nodes {members[:10].tolist()}{'...' if len(members) > 10 else ''} form a piece of "
-        f"{len(members)} node(s) that touches no boundary node ({int(floppy.sum())} floppy "
-        "node(s) in all): it cannot be held"
-    )

@@ -10,11 +10,11 @@ import pytest
 from scipy.spatial import cKDTree
 
 import lmpnet
-from lmpnet import analysis, edge_list, readers
+from lmpnet import analysis, readers
 from lmpnet.engines.lammps.datafile import bond_types, write_data
 from lmpnet.engines.lammps.library import lammps_class
 from lmpnet.errors import DroppedWarning, NetworkError
-from lmpnet.readers import Boundary
+from lmpnet.readers import Boundary, edge_list
 from lmpnet.springs import Springs
 
 ROUNDOFF = 1e-10

@@ -27,9 +27,10 @@ from pathlib import Path
 
 import numpy as np
 
+from lmpnet.assembly import Boundary
 from lmpnet.errors import NetworkError
 from lmpnet.network import Network
-from lmpnet.readers import Boundary, Reading, assemble
+from lmpnet.readers.reading import Reading, assemble
 
 __all__ = ["read_csv", "read_npz", "write_edge_list"]
 

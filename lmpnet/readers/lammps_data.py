@@ -22,8 +22,9 @@ from pathlib import Path
 
 import numpy as np
 
+from lmpnet.assembly import minimum_images
 from lmpnet.errors import NetworkError
-from lmpnet.readers import assemble, minimum_images
+from lmpnet.readers.reading import assemble
 from lmpnet.springs import Springs
 
 __all__ = ["ATOM_STYLES", "read_data_file", "read_index_group"]
