@@ -7,33 +7,13 @@ A user who ran a deck with ``lmp`` (lmpnet's own ``relax.lmp``, or a deck of the
     network, x = read_lammps("network.data", "relax.atoms")
     bond_lengths(network, x), pore_areas(network, x)
 
-The files are read through MDAnalysis, but not its coordinate arrays, for three reasons
-measured on MDAnalysis 2.11:
-
-- MDAnalysis stores positions as float32 (rounding error up to ``2**-24`` = 6e-8 relative,
-  2e-6 l_tri on a 50 l_tri network), and its LAMMPSDUMP reader moves the box origin
-  ``(xlo, ylo, zlo)`` to 0, so dump positions are shifted with respect to the data file's.
-  Both matter when comparing with a float64 relaxation. Here the data file's ``Atoms`` lines
-  (split into sections by MDAnalysis's ``DATAParser.grab_datafile``) and the dump's ``x``,
-  ``y`` columns (MDAnalysis's ``additional_columns``, kept as float64 and not shifted) are
-  read as float64 text instead: positions are bit-exact for files written with 17
-  significant digits (lmpnet's files, LAMMPS's own ``write_data``, dumps with
-  ``dump_modify format float %.17g``).
-- ``Universe.bonds`` comes sorted by atom index with each pair ordered: the bond IDs, their
-  order and the atom order within each bond are lost. The edges are therefore read from the
-  ``Bonds`` section's integer columns, in bond-ID order (edge ``b`` is bond ID rank ``b``).
-- The LAMMPSDUMP reader refuses a dump without a ``z`` column ("No coordinate information
-  detected"). lmpnet's dumps have one also in 2D (``id type x y z fx fy``, ``z = 0``), so
-  ``MDAnalysis.Universe("network.data", "relax.atoms", format="LAMMPSDUMP")`` loads the
-  bonds and the trajectory (float32, shifted by the box origin; tested); dumps of earlier
-  lmpnet versions (``id type x y fx fy``) are read with
-  :func:`lmpnet.engines.lammps.output.read_atoms` (exact); another dump without ``z`` is
-  refused with a message saying to add ``z`` to its columns.
-
-OVITO reads the same pair (its LAMMPS data and dump importers) but takes the data file's box
-as periodic in every direction: a data file cannot record LAMMPS's shrink-wrapped ``s s p``
-boundary, so turn periodicity off in OVITO's simulation-cell panel for a network held at its
-boundary (bonds that seem to cross the box are drawn across it otherwise).
+The data file is read by :func:`lmpnet.readers.lammps_data.parse_data_file` (the one reader of
+LAMMPS data files: float64 text, bonds in bond-ID order), the dump's ``x``, ``y`` columns by
+MDAnalysis's LAMMPSDUMP reader as ``additional_columns`` (float64, not shifted to the box
+origin) or, for lmpnet's own dumps without ``z``, by
+:func:`lmpnet.engines.lammps.output.read_atoms`. Positions are bit-exact for files written with
+17 significant digits. Why MDAnalysis's own coordinate arrays are not used (float32, shifted
+dumps, sorted bonds) and how OVITO reads the same files: docs/own-network.md.
 
 What a data file cannot tell: the spring law and its constants, and the initial lengths. The
 returned network has ``k = 1``, ``D = l0`` and ``l0`` from the data file's positions; measures
@@ -53,8 +33,10 @@ from pathlib import Path
 
 import numpy as np
 
+from lmpnet.engines.lammps.output import read_atoms
 from lmpnet.errors import ParameterError
 from lmpnet.network import Network
+from lmpnet.readers.lammps_data import parse_data_file
 
 __all__ = ["ATOM_STYLE", "read_lammps"]
 
@@ -63,12 +45,6 @@ ATOM_STYLE = "id resid type x y z"
 ``atom-ID molecule-ID atom-type x y z`` (``full`` would be ``"id resid type charge x y z"``)."""
 
 _LMPNET_DUMP = ["id", "type", "x", "y", "fx", "fy"]
-
-
-def _section(sections: dict[str, list[str]], name: str, path: Path) -> list[str]:
-    if name not in sections or not sections[name]:
-        raise ParameterError(f"data file {path} has no {name} section")
-    return sections[name]
 
 
 def _dump_columns(path: Path) -> list[str]:
@@ -87,8 +63,6 @@ def _count_frames(path: Path) -> int:
 
 def _dump_positions(data_file: Path, dump: Path, ids: np.ndarray, atom_style: str) -> np.ndarray:
     """``(N, 2)`` x, y of the last frame of ``dump``, rows in the data file's atom order."""
-    from lmpnet.engines.lammps.output import read_atoms
-
     columns = _dump_columns(dump)
     if not {"x", "y"} <= set(columns):
         raise ParameterError(
@@ -164,42 +138,16 @@ def read_lammps(
         frame (the data file's positions when ``dump`` is None), in the files' length units.
 
     Raises:
-        ParameterError: a file lacks what is needed (sections, columns, the boundary type, the
-            same atoms in data file and dump).
-        NetworkError: the bonds do not make a valid network (e.g. a piece with no boundary
-            atom, a repeated bond).
+        NetworkError: the data file cannot be read (:func:`lmpnet.readers.lammps_data.
+            parse_data_file`, the one reader of LAMMPS data files: a missing section, a bad
+            value, a bond to an unknown atom or a repeated bond, naming the line) or its bonds
+            do not make a valid network (e.g. a piece with no boundary atom).
+        ParameterError: the dump lacks what is needed (columns, frames, the same atoms as the
+            data file), or no atom has ``boundary_type``.
     """
-    import MDAnalysis
-    from MDAnalysis.topology.LAMMPSParser import DATAParser
-
     data_file = Path(data_file)
-    universe = MDAnalysis.Universe(str(data_file), atom_style=atom_style)
-    ids = universe.atoms.ids.astype(np.int64)  # MDAnalysis orders the atoms by ID
-    _, sections = DATAParser(str(data_file)).grab_datafile()
-
-    style = atom_style.split()
-    columns = [style.index(name) for name in ("id", "x", "y")]
-    atoms = np.loadtxt(_section(sections, "Atoms", data_file), usecols=columns, ndmin=2)
-    atoms = atoms[np.argsort(atoms[:, 0], kind="stable")]
-    if not np.array_equal(atoms[:, 0].astype(np.int64), ids):
-        raise ParameterError(f"data file {data_file}: Atoms rows disagree with MDAnalysis's atoms")
-    positions = atoms[:, 1:3]
-
-    # Columns bond-ID bond-type atom1 atom2; the type may be a label, and is not needed.
-    bonds = np.loadtxt(
-        _section(sections, "Bonds", data_file), dtype=np.int64, usecols=(0, 2, 3), ndmin=2
-    )
-    bonds = bonds[np.argsort(bonds[:, 0], kind="stable")]
-    pairs = bonds[:, 1:3]
-    index = np.searchsorted(ids, pairs)
-    unknown = (index >= len(ids)) | (ids[np.minimum(index, len(ids) - 1)] != pairs)
-    if unknown.any():
-        b = int(np.flatnonzero(unknown.any(axis=1))[0])
-        raise ParameterError(
-            f"data file {data_file}: bond {bonds[b, 0]} joins atoms {pairs[b].tolist()}, "
-            "not all of which are in the Atoms section"
-        )
-    types = universe.atoms.types
+    data = parse_data_file(data_file, atom_style=atom_style)
+    ids, types = data.ids, data.types
     held = types == str(boundary_type)
     if not held.any():
         raise ParameterError(
@@ -207,7 +155,7 @@ def read_lammps(
             f"(types present: {', '.join(sorted(set(types.tolist())))})"
         )
     network = Network(
-        positions, index, held, kind="custom", l_tri=l_tri,
+        data.positions[:, :2], data.edges, held, kind="custom", l_tri=l_tri,
         params={"data_file": str(data_file), "boundary_type": str(boundary_type)},
     )  # fmt: skip
     if dump is None:

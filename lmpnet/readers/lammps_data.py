@@ -16,18 +16,18 @@ integer columns are the image flags.
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from lmpnet.assembly import minimum_images
+from lmpnet.assembly import minimum_images, warn_at_caller
 from lmpnet.errors import NetworkError
 from lmpnet.readers.reading import assemble
 from lmpnet.springs import Springs
 
-__all__ = ["ATOM_STYLES", "read_data_file", "read_index_group"]
+__all__ = ["ATOM_STYLES", "DataFile", "parse_data_file", "read_data_file", "read_index_group"]
 
 _MOLECULAR = "id resid type x y z"
 ATOM_STYLES = {
@@ -192,10 +192,57 @@ def _coefficients(path, sections, comments, bond_coeffs, types: np.ndarray, k: f
     return c2[where], lt[where]
 
 
-def read_data_file(path: Path, rule, options: dict, *, cell, k, bond_coeffs, atom_style, dim):
-    """:func:`lmpnet.readers.read` of a LAMMPS data file (module docstring)."""
+@dataclass(frozen=True, eq=False)
+class DataFile:
+    """The atoms and bonds of a LAMMPS data file as :func:`parse_data_file` read them.
+
+    Attributes:
+        path: the file.
+        header: the header's keywords (``"xlo xhi"``, ``"xy xz yz"``...) -> their text.
+        sections: section name -> its rows (text), as MDAnalysis splits them.
+        comments: the ``# comment`` after the ``Atoms`` and ``Bond Coeffs`` headers.
+        ids: ``(N,)`` the atom IDs, ascending (node ``i`` is atom ``ids[i]``).
+        positions: ``(N, dim)`` float64, rows in ``ids`` order.
+        types: ``(N,)`` the atom types as text.
+        image_flags: ``(N, 3)`` int, or None when the ``Atoms`` rows have none.
+        bond_ids: ``(E,)`` the bond IDs, ascending (edge ``b`` is bond ``bond_ids[b]``).
+        bond_types: ``(E,)`` the bond types as text.
+        edges: ``(E, 2)`` node rows of each bond, as the file orients it (``atom1 -> atom2``).
+    """
+
+    path: Path
+    header: dict
+    sections: dict
+    comments: dict
+    ids: np.ndarray
+    positions: np.ndarray
+    types: np.ndarray
+    image_flags: np.ndarray | None
+    bond_ids: np.ndarray
+    bond_types: np.ndarray
+    edges: np.ndarray
+
+    @property
+    def dim(self) -> int:
+        return self.positions.shape[1]
+
+
+def parse_data_file(path: str | Path, *, atom_style: str | None = None, dim: int | None = None):
+    """The :class:`DataFile` of a LAMMPS data file with ``Atoms`` and ``Bonds`` sections.
+
+    Args:
+        path: the file.
+        atom_style: the ``Atoms`` columns in MDAnalysis's words (module docstring), or None.
+        dim: 2 or 3; default 2 when every atom has the same z.
+
+    Raises:
+        NetworkError: naming the file, the line and the field: not a data file, a missing
+            section, a bad value, a repeated atom ID, a bond to an unknown atom, a bond from an
+            atom to itself, two bonds joining the same atoms.
+    """
     from MDAnalysis.topology.LAMMPSParser import DATAParser
 
+    path = Path(path)
     try:
         header, sections = DATAParser(str(path)).grab_datafile()
     except (IndexError, ValueError, UnicodeDecodeError) as error:
@@ -204,31 +251,39 @@ def read_data_file(path: Path, rule, options: dict, *, cell, k, bond_coeffs, ato
         if not sections.get(name):
             raise NetworkError(f"{path}: no {name} section (a network needs atoms and bonds)")
     comments = _comments(path)
-    atom_rows = sections["Atoms"]
-    words, flagged = _style(path, atom_style, comments.get("Atoms"), len(atom_rows[0].split()))
+    ids, positions, types, flags, order = _atoms(path, sections["Atoms"], atom_style,
+                                                 comments.get("Atoms"))  # fmt: skip
+    positions = positions[:, : _dimension(path, positions[:, 2], order, dim)]
+    bond_ids, bond_types, edges = _bonds(path, sections["Bonds"], ids)
+    return DataFile(path, header, sections, comments, ids, positions, types, flags, bond_ids,
+                    bond_types, edges)  # fmt: skip
+
+
+def _atoms(path: Path, rows: list[str], atom_style: str | None, comment: str | None):
+    """``(ids, positions (N, 3), types, image flags or None, order)`` of the ``Atoms`` rows,
+    sorted by atom ID (``order``: the file's row of each)."""
+    words, flagged = _style(path, atom_style, comment, len(rows[0].split()))
     columns = [words.index(w) for w in ("id", "x", "y", "z")]
-    atoms = _table(path, "Atoms", atom_rows, columns, float, ["id", "x", "y", "z"])
+    atoms = _table(path, "Atoms", rows, columns, float, ["id", "x", "y", "z"])
     ids = atoms[:, 0].astype(np.int64)
     order = np.argsort(ids, kind="stable")
     ids, atoms = ids[order], atoms[order]
     repeated = np.flatnonzero(ids[1:] == ids[:-1])
     if len(repeated):
-        rows = np.flatnonzero(atoms[:, 0].astype(np.int64) == ids[repeated[0]])
-        raise NetworkError(f"{path}, line {_line(path, 'Atoms', int(order[rows[1]]))} (Atoms): "
+        twice = np.flatnonzero(atoms[:, 0].astype(np.int64) == ids[repeated[0]])
+        raise NetworkError(f"{path}, line {_line(path, 'Atoms', int(order[twice[1]]))} (Atoms): "
                            f"atom ID {ids[repeated[0]]} repeats")  # fmt: skip
-    types = np.loadtxt(atom_rows, usecols=[words.index("type")], dtype=str, ndmin=1)[order]
+    types = np.loadtxt(rows, usecols=[words.index("type")], dtype=str, ndmin=1)[order]
     flags = None
     if flagged:
         n = len(words)
-        flags = _table(path, "Atoms", atom_rows, [n, n + 1, n + 2], np.int64, ["ix", "iy", "iz"])
+        flags = _table(path, "Atoms", rows, [n, n + 1, n + 2], np.int64, ["ix", "iy", "iz"])
         flags = flags[order]
+    return ids, atoms[:, 1:], types, flags, order
 
-    box = {}
-    for key, names in (("xlo xhi", "x"), ("ylo yhi", "y"), ("zlo zhi", "z")):
-        if key in header:
-            box[names] = [float(v) for v in header[key].split()]
-    tilt = [float(v) for v in header["xy xz yz"].split()] if "xy xz yz" in header else [0, 0, 0]
-    z = atoms[:, 3]
+
+def _dimension(path: Path, z: np.ndarray, order: np.ndarray, dim: int | None) -> int:
+    """``dim`` (default 2 when every atom has the same ``z``), checked against ``z``."""
     if dim is None:
         dim = 2 if np.all(z == z[0]) else 3
     if dim not in (2, 3):
@@ -238,39 +293,71 @@ def read_data_file(path: Path, rule, options: dict, *, cell, k, bond_coeffs, ato
         raise NetworkError(f"{path}, line {_line(path, 'Atoms', int(order[i]))} (Atoms), field "
                            f"z: {float(z[i])!r} differs from the first atom's {float(z[0])!r}; "
                            "a 2D network has one z (read it with dim=3)")  # fmt: skip
-    positions = atoms[:, 1 : 1 + dim]
+    return dim
 
-    bond_rows = sections["Bonds"]
-    bonds = _table(path, "Bonds", bond_rows, [0, 2, 3], np.int64, ["bond-ID", "atom1", "atom2"])
-    bond_order = np.argsort(bonds[:, 0], kind="stable")
-    bonds = bonds[bond_order]
-    bond_types = np.loadtxt(bond_rows, usecols=[1], dtype=str, ndmin=1)[bond_order]
+
+def _bonds(path: Path, rows: list[str], ids: np.ndarray):
+    """``(bond IDs, bond types, edges (E, 2) node rows)`` of the ``Bonds`` rows by bond ID."""
+    bonds = _table(path, "Bonds", rows, [0, 2, 3], np.int64, ["bond-ID", "atom1", "atom2"])
+    order = np.argsort(bonds[:, 0], kind="stable")
+    bonds = bonds[order]
+    bond_types = np.loadtxt(rows, usecols=[1], dtype=str, ndmin=1)[order]
     pairs = bonds[:, 1:]
     where = np.searchsorted(ids, pairs)
     known = (where < len(ids)) & (ids[np.minimum(where, len(ids) - 1)] == pairs)
     if not known.all():
         b = int(np.flatnonzero(~known.all(axis=1))[0])
-        raise NetworkError(f"{path}, line {_line(path, 'Bonds', int(bond_order[b]))} (Bonds): "
+        raise NetworkError(f"{path}, line {_line(path, 'Bonds', int(order[b]))} (Bonds): "
                            f"bond {bonds[b, 0]} joins atom(s) {pairs[b].tolist()}, not all in the "
                            "Atoms section")  # fmt: skip
     loops = pairs[:, 0] == pairs[:, 1]
     if loops.any():
         b = int(np.flatnonzero(loops)[0])
-        raise NetworkError(f"{path}, line {_line(path, 'Bonds', int(bond_order[b]))} (Bonds): "
+        raise NetworkError(f"{path}, line {_line(path, 'Bonds', int(order[b]))} (Bonds): "
                            f"bond {bonds[b, 0]} joins atom {pairs[b, 0]} to itself")  # fmt: skip
     key = np.sort(where, axis=1)
     key = key[:, 0] * len(ids) + key[:, 1]
     _, first, counts = np.unique(key, return_index=True, return_counts=True)
     if (counts > 1).any():
         twice = np.flatnonzero(key == key[first[counts > 1][0]])[:2]
-        lines = [_line(path, "Bonds", int(bond_order[b])) for b in twice]
+        lines = [_line(path, "Bonds", int(order[b])) for b in twice]
         raise NetworkError(f"{path}, lines {lines[0]} and {lines[1]} (Bonds): bonds "
                            f"{bonds[twice[0], 0]} and {bonds[twice[1], 0]} both join atoms "
                            f"{sorted(pairs[twice[0]].tolist())} ({int((counts > 1).sum())} "
                            "repeated pair(s)); two springs in parallel are one: merge them")
+    return bonds[:, 0], bond_types, where
 
-    stiffness, rest = _coefficients(path, sections, comments, bond_coeffs, bond_types, k)
-    axes = "xyz"[:dim]
+
+def _box(data: DataFile) -> tuple[dict, float]:
+    """The header's box ``{axis: [lo, hi]}`` and its ``xy`` tilt (0 without one)."""
+    box = {}
+    for key, axis in (("xlo xhi", "x"), ("ylo yhi", "y"), ("zlo zhi", "z")):
+        if key in data.header:
+            box[axis] = [float(v) for v in data.header[key].split()]
+    tilt = float(data.header["xy xz yz"].split()[0]) if "xy xz yz" in data.header else 0.0
+    return box, tilt
+
+
+def _group(rule, data: DataFile) -> np.ndarray:
+    """``(N,)`` bool: the atoms of the group of a ``group`` boundary rule."""
+    group = read_index_group(rule.index_file, rule.values[0])
+    stray = np.setdiff1d(group, data.ids)
+    if len(stray):
+        raise NetworkError(f"{rule.index_file}: group {rule.values[0]!r} has atom ID "
+                           f"{stray[0]}, which {data.path} does not")  # fmt: skip
+    members = np.isin(data.ids, group)
+    if not members.any():
+        raise NetworkError(f"{rule.index_file}: group {rule.values[0]!r} is empty")
+    return members
+
+
+def read_data_file(path: Path, rule, options: dict, *, cell, k, bond_coeffs, atom_style, dim):
+    """:func:`lmpnet.readers.read` of a LAMMPS data file (module docstring)."""
+    data = parse_data_file(path, atom_style=atom_style, dim=dim)
+    stiffness, rest = _coefficients(path, data.sections, data.comments, bond_coeffs,
+                                    data.bond_types, k)  # fmt: skip
+    box, tilt = _box(data)
+    axes = "xyz"[: data.dim]
     missing = [a for a in axes if a not in box]
     if missing:
         raise NetworkError(f"{path}: the header lacks '{missing[0]}lo {missing[0]}hi'")
@@ -279,22 +366,15 @@ def read_data_file(path: Path, rule, options: dict, *, cell, k, bond_coeffs, ato
         cell = box_cell
     elif isinstance(cell, str) and cell == "bounds":
         cell = None
-    attributes = {"types": types}
+    attributes = {"types": data.types}
     if rule.rule == "group":
-        group = read_index_group(rule.index_file, rule.values[0])
-        stray = np.setdiff1d(group, ids)
-        if len(stray):
-            raise NetworkError(f"{rule.index_file}: group {rule.values[0]!r} has atom ID "
-                               f"{stray[0]}, which {path} does not")  # fmt: skip
-        attributes["group"] = np.isin(ids, group)
-        if not attributes["group"].any():
-            raise NetworkError(f"{rule.index_file}: group {rule.values[0]!r} is empty")
-    if rule.rule != "periodic" and dim == 2 and len(box) >= 2:
-        _warn_if_periodic(path, positions, where, box_cell, tilt[0])
+        attributes["group"] = _group(rule, data)
+    if rule.rule != "periodic" and data.dim == 2 and len(box) >= 2:
+        _warn_if_periodic(path, data.positions, data.edges, box_cell, tilt)
     return assemble(
-        positions, where, cell=cell, tilt=tilt[0], k=stiffness, rest_length=rest,
-        node_ids=ids, edge_ids=bonds[:, 0], attributes=attributes, image_flags=flags,
-        where=str(path), **options,
+        data.positions, data.edges, cell=cell, tilt=tilt, k=stiffness, rest_length=rest,
+        node_ids=data.ids, edge_ids=data.bond_ids, attributes=attributes,
+        image_flags=data.image_flags, where=str(path), **options,
     )  # fmt: skip
 
 
@@ -303,7 +383,6 @@ def _warn_if_periodic(path, positions, edges, cell, tilt) -> None:
     images = minimum_images(positions, edges, cell, tilt)
     crossing = int(np.any(images != 0, axis=1).sum())
     if crossing:
-        warnings.warn(f"{path}: {crossing} bond(s) are shorter across the box's sides than "
-                      "inside it: was this a periodic box? Read it with "
-                      "boundary=Boundary.periodic() to join them across", stacklevel=4)  # fmt: skip
-
+        warn_at_caller(f"{path}: {crossing} bond(s) are shorter across the box's sides than "
+                       "inside it: was this a periodic box? Read it with "
+                       "boundary=Boundary.periodic() to join them across")  # fmt: skip
