@@ -8,9 +8,8 @@ only (Laman 1970): an edge set is independent iff no subgraph of ``n >= 2`` node
 rigid-cluster decomposition. :mod:`lmpnet.rigidity` compares it with the numerical null space
 of the rigidity matrix (they agree exactly at generic positions) and uses its clusters.
 
-No maintained Python package implements it (none in this environment's PyPI package lists),
-so it is written here, in pure Python: on the paper's networks (2900 nodes, 4600-6500 edges)
-the held game with its rigid clusters takes 0.1-0.7 s.
+Written here in pure Python (no maintained package implements it; its run time on the paper's
+networks: docs/api/analysis.md).
 """
 
 from __future__ import annotations
@@ -220,10 +219,36 @@ def pebble_game(
     pairs = [tuple(e) for e in edges.tolist()]
     frame = _ground_frame(np.flatnonzero(network.boundary)) if held else []
     game = _Pebbles(n)
+    independent = _play(game, frame, pairs)
+    free_pebbles = sum(game.free)
+    t1 = time.perf_counter()
+    label = _rigid_clusters(game, frame + pairs)
+    # Relabel the network's edges 0.. in order of appearance; the frame's label is the ground.
+    network_labels = label[len(frame) :]
+    _, first, inverse = np.unique(network_labels, return_index=True, return_inverse=True)
+    cluster = np.argsort(np.argsort(first))[inverse]
+    ground = -1
+    if frame:
+        hits = np.flatnonzero(network_labels == label[0])
+        ground = int(cluster[hits[0]]) if hits.size else -1
+    return PebbleGame(
+        held=held,
+        free_pebbles=int(free_pebbles),
+        trivial=_trivial_motions(n, edges, held, bool(frame)),
+        independent=independent,
+        cluster=cluster.astype(np.int64),
+        ground=ground,
+        n_held_edges=int(network.boundary[edges].all(axis=1).sum()) if held else 0,
+        seconds={"game": t1 - t0, "clusters": time.perf_counter() - t1},
+    )
+
+
+def _play(game: _Pebbles, frame: list, pairs: list) -> np.ndarray:
+    """Play the frame, then ``pairs``: ``(E,)`` bool, which of ``pairs`` are independent."""
     independent = np.zeros(len(pairs), dtype=bool)
     # region[v]: id of the latest rigid region (a failed search) that v was found in. Regions
     # stay rigid as edges are added, so an edge inside one is redundant with no search.
-    region = [-1] * n
+    region = [-1] * len(game.free)
     n_regions = 0
     for k, (u, v) in enumerate(frame + pairs):
         if region[u] >= 0 and region[u] == region[v]:
@@ -240,11 +265,13 @@ def pebble_game(
             for w in visited:
                 region[w] = n_regions
             n_regions += 1
-    free_pebbles = sum(game.free)
-    t1 = time.perf_counter()
+    return independent
 
-    all_pairs = frame + pairs
-    neighbours: list[list[tuple[int, int]]] = [[] for _ in range(n)]
+
+def _rigid_clusters(game: _Pebbles, all_pairs: list) -> np.ndarray:
+    """``(E,)`` int: the rigid-cluster label of each edge of ``all_pairs`` (the played game's
+    edges), labels in the order clusters are found (Jacobs & Hendrickson's decomposition)."""
+    neighbours: list[list[tuple[int, int]]] = [[] for _ in range(len(game.free))]
     for k, (u, v) in enumerate(all_pairs):
         neighbours[u].append((v, k))
         neighbours[v].append((u, k))
@@ -253,59 +280,52 @@ def pebble_game(
     for k, (u, v) in enumerate(all_pairs):
         if label[k] >= 0:
             continue
-        ok, _ = game.gather(u, v, 2, 1)
-        if not ok:  # two nodes joined by an edge always give three pebbles
-            raise RuntimeError(f"pebble game: cannot pin edge {k} ({u}, {v})")
-        pinned = {u: 2, v: game.free[v]}  # the pair's 3 rigid-body motions
-        rigid = {u, v}
-        floppy_here: set[int] = set()
-        queue = [w for w, _ in neighbours[u]] + [w for w, _ in neighbours[v]]
-        dead: set[int] = set()  # rigid nodes but u, v: closed, no pebble to take
-        while queue:
-            w = queue.pop()
-            if w in rigid or w in floppy_here:
-                continue
-            if game.free[w]:
-                floppy_here.add(w)
-                continue
-            found, visited = game.fetch(w, pinned, dead=dead)
-            if found:
-                floppy_here.add(w)
-                continue
-            for x in visited - rigid:
-                rigid.add(x)
-                dead.add(x)
-                queue.extend(y for y, _ in neighbours[x])
+        rigid = _rigid_with(game, k, u, v, neighbours)
         for x in rigid:
             for y, e in neighbours[x]:
                 if label[e] < 0 and y in rigid:
                     label[e] = n_clusters
         n_clusters += 1
-    # Relabel the network's edges 0.. in order of appearance; the frame's label is the ground.
-    network_labels = label[len(frame) :]
-    _, first, inverse = np.unique(network_labels, return_index=True, return_inverse=True)
-    order = np.argsort(np.argsort(first))
-    cluster = order[inverse]
-    ground = -1
-    if frame:
-        hits = np.flatnonzero(network_labels == label[0])
-        ground = int(cluster[hits[0]]) if hits.size else -1
+    return label
+
+
+def _rigid_with(game: _Pebbles, k: int, u: int, v: int, neighbours) -> set[int]:
+    """The nodes rigid with edge ``k = (u, v)``: three pebbles pinned on it (its rigid-body
+    motions), every node reachable from the growing set that cannot get a free pebble is rigid
+    with it, with all the nodes its failed search visited."""
+    ok, _ = game.gather(u, v, 2, 1)
+    if not ok:  # two nodes joined by an edge always give three pebbles
+        raise RuntimeError(f"pebble game: cannot pin edge {k} ({u}, {v})")
+    pinned = {u: 2, v: game.free[v]}  # the pair's 3 rigid-body motions
+    rigid = {u, v}
+    floppy_here: set[int] = set()
+    queue = [w for w, _ in neighbours[u]] + [w for w, _ in neighbours[v]]
+    dead: set[int] = set()  # rigid nodes but u, v: closed, no pebble to take
+    while queue:
+        w = queue.pop()
+        if w in rigid or w in floppy_here:
+            continue
+        if game.free[w]:
+            floppy_here.add(w)
+            continue
+        found, visited = game.fetch(w, pinned, dead=dead)
+        if found:
+            floppy_here.add(w)
+            continue
+        for x in visited - rigid:
+            rigid.add(x)
+            dead.add(x)
+            queue.extend(y for y, _ in neighbours[x])
+    return rigid
+
+
+def _trivial_motions(n: int, edges: np.ndarray, held: bool, framed: bool) -> int:
+    """The rigid-body motions among the free pebbles (:attr:`PebbleGame.trivial`)."""
     if held:
         # The framed network is one piece (every piece touches the boundary): 3 rigid motions;
         # a single held node has no frame, and holding it removes only its 2 translations.
-        trivial = 3 if frame else 2
-    else:
-        adjacency = sp.coo_matrix((np.ones(len(pairs)), (edges[:, 0], edges[:, 1])), shape=(n, n))
-        _, labels = connected_components(adjacency, directed=False)
-        sizes = np.bincount(labels)
-        trivial = int(3 * (sizes >= 2).sum() + 2 * (sizes == 1).sum())
-    return PebbleGame(
-        held=held,
-        free_pebbles=int(free_pebbles),
-        trivial=int(trivial),
-        independent=independent,
-        cluster=cluster.astype(np.int64),
-        ground=ground,
-        n_held_edges=int(network.boundary[edges].all(axis=1).sum()) if held else 0,
-        seconds={"game": t1 - t0, "clusters": time.perf_counter() - t1},
-    )
+        return 3 if framed else 2
+    adjacency = sp.coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
+    _, labels = connected_components(adjacency, directed=False)
+    sizes = np.bincount(labels)
+    return int(3 * (sizes >= 2).sum() + 2 * (sizes == 1).sum())
