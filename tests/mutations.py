@@ -55,6 +55,7 @@ def _t(*ids: str) -> tuple[str, ...]:
 
 
 FITS, SHEAR, RELAX = "lmpnet/analysis/fits.py", "lmpnet/shear.py", "lmpnet/relaxation.py"
+LAWS = "lmpnet/analysis/laws.py"
 SPRINGS, OUTPUT = "lmpnet/springs.py", "lmpnet/engines/lammps/output.py"
 LATTICES, STEPS = "lmpnet/generate/plane.py", "lmpnet/generate/steps.py"
 FAILURE = "lmpnet/failure.py"
@@ -95,7 +96,7 @@ MUTATIONS = (
     ),
     Mutation(
         "exponential AD critical value: 0.6/m -> 0.6/m^2",
-        FITS,
+        LAWS,
         "1.321 / (1.0 + 0.6 / m)",
         "1.321 / (1.0 + 0.6 / m**2)",
         _t(SCIPY_AD),
@@ -319,14 +320,14 @@ MUTATIONS = (
     # -- AD critical values ------------------------------------------------------------------------
     Mutation(
         "normal AD critical value without the 2.25/n^2 term",
-        FITS,
+        LAWS,
         "0.752 / (1.0 + 0.75 / n + 2.25 / n**2)",
         "0.752 / (1.0 + 0.75 / n)",
         _t(SCIPY_AD),
     ),
     Mutation(
         "lognormal AD case on x instead of log x",
-        FITS,
+        LAWS,
         "return (*_ad_normal(np.log(xs)),",
         "return (*_ad_normal(xs),",
         _t(SCIPY_AD),

@@ -3,10 +3,11 @@
 - :mod:`lmpnet.analysis.measures`: bond lengths, stretches, degrees, pore areas (normalized),
   pooled over an ensemble;
 - :mod:`lmpnet.analysis.pores`: the bounded faces of a drawn network, crossings split (shapely);
-- :mod:`lmpnet.analysis.fits`: QQ data, goodness of fit and ranking against the normal,
-  lognormal, exponential and uniform laws;
+- :mod:`lmpnet.analysis.laws`: the normal, lognormal, exponential and uniform laws, their
+  maximum-likelihood fits and Anderson-Darling cases;
+- :mod:`lmpnet.analysis.fits`: QQ data, goodness of fit and the ranking of those laws;
 - :mod:`lmpnet.analysis.lammps_io`: a configuration read from a plain LAMMPS run (data file,
-  dump) through MDAnalysis, for the same measures.
+  dump), for the same measures.
 """
 
 from lmpnet.analysis.fits import (

@@ -1,21 +1,7 @@
 """Which law does a sample follow? QQ data, goodness of fit and a ranking of four laws.
 
-The laws (:data:`LAWS`), their parameters in scipy.stats' names, and the maximum-likelihood
-fits (closed forms, ``n`` values ``x_i``, ``std`` with ``ddof = 0``):
-
-==============  ==========================  ===================================================
-law             scipy.stats                 maximum-likelihood parameters
-==============  ==========================  ===================================================
-normal          ``norm(loc, scale)``        ``loc = mean(x)``, ``scale = std(x)``
-lognormal       ``lognorm(s, 0, scale)``    ``s = std(log x)``, ``scale = exp(mean(log x))``;
-                                            location fixed at 0 (the three-parameter lognormal
-                                            has no well-behaved MLE); needs ``x > 0``
-exponential     ``expon(loc, scale)``       ``loc = min(x)``, ``scale = mean(x) - min(x)``
-                                            (shifted: a QQ plot cannot see a shift anyway)
-uniform         ``uniform(loc, scale)``     ``loc = min(x)``, ``scale = max(x) - min(x)``
-==============  ==========================  ===================================================
-
-Every law has two fitted parameters, so the figures of merit compare like with like.
+The laws, their maximum-likelihood fits and their Anderson-Darling cases:
+:mod:`lmpnet.analysis.laws`.
 
 - **QQ data** (:func:`qq`): the sorted sample ``x_(i)`` against the fitted law's quantiles
   ``F^-1(p_i)`` at the plotting positions ``p_i = (i - 0.5) / n`` (Hazen), ``i = 1..n``. A good
@@ -25,23 +11,10 @@ Every law has two fitted parameters, so the figures of merit compare like with l
 - **Kolmogorov-Smirnov**: ``D = sup |F_n - F|`` and its p-value from ``scipy.stats.kstest``
   against the fitted law. The p-value is **optimistic** (too large): the parameters were fitted
   to the very sample being tested (Lilliefors), so a small p still rejects, a large one proves
-  little (measured: normal samples are rejected 0 % of the time at the nominal 5 %).
-- **Anderson-Darling**: ``A^2 = -m - (1/m) sum_i (2i - 1) [ln F(y_(i)) + ln(1 - F(y_(m+1-i)))]``
-  with its 5 % critical value from D'Agostino & Stephens (1986), for the case that applies:
-
-  * normal: ``y = x`` against ``norm(mean, std(ddof=1))``, critical value
-    ``0.752 / (1 + 0.75/n + 2.25/n^2)`` (their table 4.7; what ``scipy.stats.anderson(x,
-    'norm')`` computes);
-  * lognormal: the normal case on ``log x``;
-  * exponential: the MLE puts ``F(min) = 0``, which makes ``A^2`` infinite. Instead the
-    ``m = n - 1`` spacings ``y = x_(i) - x_(1)``, ``i >= 2``, are tested: under a shifted
-    exponential they are an exponential sample with origin 0 (memorylessness), the case of
-    ``scipy.stats.anderson(y, 'expon')``, critical value ``1.321 / (1 + 0.6/m)`` (table 4.11);
-  * uniform: likewise the ``m = n - 2`` interior points rescaled to ``[0, 1]`` by the sample's
-    extremes are, given those, a uniform sample with known ends: the fully specified case,
-    asymptotic critical value ``2.492``.
-
-  ``A^2 > critical`` rejects the law at the 5 % level. No AD p-value is reported.
+  little (how little, measured: docs/api/analysis.md).
+- **Anderson-Darling**: ``A^2`` with its 5 % critical value, the case of each law
+  (:func:`lmpnet.analysis.laws.anderson_darling`). ``A^2 > critical`` rejects the law at the
+  5 % level. No AD p-value is reported.
 
 :func:`rank` orders the laws best first; see its docstring for the criterion and why.
 """
@@ -55,9 +28,25 @@ from types import MappingProxyType
 import numpy as np
 from scipy import stats
 
+from lmpnet.analysis.laws import (
+    CONSTANT_RTOL,
+    LAWS,
+    MIN_SAMPLE,
+    anderson_darling,
+    check_law,
+    check_sample,
+    describe,
+    distribution,
+    domain_problem,
+    fit,
+    fitted_params,
+    sample_for,
+    spread_problem,
+)
 from lmpnet.errors import ParameterError
 
 __all__ = [
+    "CONSTANT_RTOL",
     "CRITERION",
     "LAWS",
     "MIN_SAMPLE",
@@ -73,18 +62,6 @@ __all__ = [
     "spread_problem",
 ]
 
-LAWS = ("normal", "lognormal", "exponential", "uniform")
-"""The candidate laws, in the order the paper lists them."""
-
-MIN_SAMPLE = 20
-"""Fewest values accepted: below this a QQ plot or a goodness-of-fit figure means nothing."""
-
-CONSTANT_RTOL = 1e-8
-"""A sample whose spread ``max - min`` is at most this times its largest ``|value|`` is constant:
-its spread is the round-off of a relaxation (``ftol = 1e-10`` leaves node errors ~1e-8), not a
-distribution. Class I held at its lattice sites relaxes to the regular lattice: every length
-1 ``l_tri`` to ~1e-12."""
-
 PLOTTING_POSITIONS = "(i - 0.5) / n"
 """The plotting positions ``p_i`` of the QQ data (Hazen), ``i = 1..n``."""
 
@@ -98,108 +75,6 @@ CRITERION = (
 
 SIGNIFICANCE = 0.05
 """Level of the ``*_rejected`` flags of a :class:`Fit`."""
-
-_SCIPY = {"normal": "norm", "lognormal": "lognorm", "exponential": "expon", "uniform": "uniform"}
-
-
-def _check_law(law: str) -> str:
-    if law not in LAWS:
-        raise ParameterError(f"law = {law!r}; expected one of {', '.join(LAWS)}")
-    return law
-
-
-def check_sample(sample, name: str = "sample") -> np.ndarray:
-    """The sample as a 1D float array, or raise saying what is wrong with it.
-
-    Raises:
-        ParameterError: not 1D, fewer than :data:`MIN_SAMPLE` values, non-finite values, or a
-            constant sample (no law with a spread fits it).
-    """
-    x = np.asarray(sample, dtype=float)
-    if x.ndim != 1:
-        raise ParameterError(f"{name}.shape = {x.shape}; expected a 1D sample")
-    if x.size < MIN_SAMPLE:
-        raise ParameterError(
-            f"{name} has {x.size} value(s); at least {MIN_SAMPLE} are needed for QQ data or a "
-            "goodness-of-fit figure"
-        )
-    bad = ~np.isfinite(x)
-    if bad.any():
-        i = int(np.flatnonzero(bad)[0])
-        raise ParameterError(
-            f"{name} has {int(bad.sum())} non-finite value(s) "
-            f"(first: {name}[{i}] = {float(x[i])}); expected finite values"
-        )
-    problem = spread_problem(x, name)
-    if problem:
-        raise ParameterError(problem)
-    return x
-
-
-def spread_problem(sample, name: str = "sample") -> str | None:
-    """Why the finite 1D ``sample`` is constant (to :data:`CONSTANT_RTOL`), or None if it has a
-    spread a law can be fitted to."""
-    x = np.asarray(sample, dtype=float)
-    if x.size == 0:
-        return f"{name} is empty: no law can be fitted to it"
-    spread, scale = float(np.ptp(x)), float(np.abs(x).max())
-    if spread > CONSTANT_RTOL * scale:
-        return None
-    return (f"{name} is constant (all {x.size} values = {float(x[0])!r} to within "
-            f"{spread:.2g}, relative {spread / scale if scale else 0.0:.2g} <= {CONSTANT_RTOL:g}): "
-            "no law with a spread can be fitted to it")  # fmt: skip
-
-
-def _domain_problem(law: str, x: np.ndarray) -> str | None:
-    """Why ``law`` cannot be fitted to the (checked) sample ``x``, or None."""
-    if law == "lognormal" and x.min() <= 0:
-        return (
-            f"the lognormal law needs positive data; the sample has {int((x <= 0).sum())} "
-            f"value(s) <= 0 (min {x.min():.6g})"
-        )
-    return None
-
-
-def _sample_for(sample, law: str) -> np.ndarray:
-    _check_law(law)
-    x = check_sample(sample)
-    problem = _domain_problem(law, x)
-    if problem:
-        raise ParameterError(problem)
-    return x
-
-
-def _fit(x: np.ndarray, law: str) -> dict[str, float]:
-    if law == "normal":
-        return {"loc": float(x.mean()), "scale": float(x.std())}
-    if law == "lognormal":
-        lx = np.log(x)
-        return {"s": float(lx.std()), "loc": 0.0, "scale": float(np.exp(lx.mean()))}
-    lo = float(x.min())
-    if law == "exponential":
-        return {"loc": lo, "scale": float(x.mean()) - lo}
-    return {"loc": lo, "scale": float(x.max()) - lo}  # uniform
-
-
-def fitted_params(sample, law: str) -> dict[str, float]:
-    """Maximum-likelihood parameters of ``law`` for ``sample``, in scipy.stats' names.
-
-    See the module docstring for the closed forms.
-
-    Raises:
-        ParameterError: unknown law, bad sample (see :func:`check_sample`), or a sample outside
-            the law's domain (lognormal: positive values only).
-    """
-    return _fit(_sample_for(sample, law), law)
-
-
-def _distribution(law: str, params: Mapping[str, float]):
-    return getattr(stats, _SCIPY[law])(**params)
-
-
-def _describe(params: Mapping[str, float]) -> str:
-    return ", ".join(f"{k}={v:.4g}" for k, v in params.items())
-
 
 @dataclass(frozen=True, eq=False)
 class QQ:
@@ -244,12 +119,12 @@ class QQ:
     @property
     def distribution(self):
         """The fitted law as a frozen ``scipy.stats`` distribution."""
-        return _distribution(self.law, self.params)
+        return distribution(self.law, self.params)
 
     @property
     def label(self) -> str:
         """E.g. ``"normal (loc=1, scale=0.2)"``, for a legend."""
-        return f"{self.law} ({_describe(self.params)})"
+        return f"{self.law} ({describe(self.params)})"
 
     def __repr__(self) -> str:
         return f"QQ({self.label}, n={self.n}, r={self.correlation:.6f})"
@@ -269,14 +144,14 @@ def qq(sample, law: str) -> QQ:
     Raises:
         ParameterError: unknown law, bad sample, or a sample outside the law's domain.
     """
-    x = _sample_for(sample, law)
-    return _qq(np.sort(x), law, _fit(x, law))
+    x = sample_for(sample, law)
+    return _qq(np.sort(x), law, fit(x, law))
 
 
 def _qq(xs: np.ndarray, law: str, params: dict[str, float]) -> QQ:
     n = xs.shape[0]
     p = (np.arange(1, n + 1) - 0.5) / n
-    theoretical = _distribution(law, params).ppf(p)
+    theoretical = distribution(law, params).ppf(p)
     r = float(np.corrcoef(theoretical, xs)[0, 1])
     slope, intercept = np.polyfit(theoretical, xs, 1)
     return QQ(law, params, p, theoretical, xs, r, float(slope), float(intercept))
@@ -319,7 +194,7 @@ class Fit:
     @property
     def distribution(self):
         """The fitted law as a frozen ``scipy.stats`` distribution."""
-        return _distribution(self.law, self.params)
+        return distribution(self.law, self.params)
 
     @property
     def ks_rejected(self) -> bool:
@@ -349,44 +224,10 @@ class Fit:
 
     def summary(self) -> str:
         return (
-            f"{self.law} ({_describe(self.params)}): QQ r = {self.qq_correlation:.5f}, "
+            f"{self.law} ({describe(self.params)}): QQ r = {self.qq_correlation:.5f}, "
             f"KS D = {self.ks_statistic:.4g} (p = {self.ks_pvalue:.3g}), "
             f"AD A^2 = {self.ad_statistic:.4g} (5% critical {self.ad_critical:.4g}), n = {self.n}"
         )
-
-
-def _anderson_darling(logcdf: np.ndarray, logsf: np.ndarray) -> float:
-    """``A^2`` from ``ln F`` and ``ln(1 - F)`` at the sorted points (the formula scipy uses)."""
-    m = logcdf.shape[0]
-    i = np.arange(1, m + 1)
-    with np.errstate(divide="ignore"):
-        return float(-m - np.sum((2 * i - 1) / m * (logcdf + logsf[::-1])))
-
-
-def _ad_normal(xs: np.ndarray) -> tuple[float, float]:
-    n = xs.shape[0]
-    w = (xs - xs.mean()) / xs.std(ddof=1)
-    a2 = _anderson_darling(stats.norm.logcdf(w), stats.norm.logsf(w))
-    return a2, 0.752 / (1.0 + 0.75 / n + 2.25 / n**2)
-
-
-def _ad(xs: np.ndarray, law: str) -> tuple[float, float, str]:
-    """``(A^2, 5 % critical value, case)`` for the sorted sample ``xs``."""
-    if law == "normal":
-        return (*_ad_normal(xs), "x against norm(mean, std ddof=1)")
-    if law == "lognormal":
-        return (*_ad_normal(np.log(xs)), "log x against norm(mean, std ddof=1)")
-    if law == "exponential":
-        y = xs[1:] - xs[0]
-        m = y.shape[0]
-        w = y / y.mean()
-        with np.errstate(divide="ignore"):
-            a2 = _anderson_darling(stats.expon.logcdf(w), stats.expon.logsf(w))
-        return a2, 1.321 / (1.0 + 0.6 / m), "spacings x_(i) - x_(1) against expon(0, mean)"
-    u = (xs[1:-1] - xs[0]) / (xs[-1] - xs[0])  # uniform
-    with np.errstate(divide="ignore"):
-        a2 = _anderson_darling(np.log(u), np.log1p(-u))
-    return a2, 2.492, "interior points rescaled by the extremes against uniform(0, 1)"
 
 
 def goodness_of_fit(sample, law: str) -> Fit:
@@ -406,12 +247,12 @@ def goodness_of_fit(sample, law: str) -> Fit:
         ParameterError: unknown law, bad sample, or a sample outside the law's domain
             (lognormal needs positive values).
     """
-    x = _sample_for(sample, law)
+    x = sample_for(sample, law)
     xs = np.sort(x)
-    params = _fit(x, law)
+    params = fit(x, law)
     q = _qq(xs, law, params)
-    ks = stats.kstest(xs, _distribution(law, params).cdf)
-    a2, critical, case = _ad(xs, law)
+    ks = stats.kstest(xs, distribution(law, params).cdf)
+    a2, critical, case = anderson_darling(xs, law)
     return Fit(
         law=law,
         params=params,
@@ -489,7 +330,7 @@ class Ranking:
         ]
         for place, f in enumerate(self.fits, start=1):
             rows.append(
-                f"| {place} | {f.law} | {_describe(f.params)} | {f.qq_correlation:.5f} | "
+                f"| {place} | {f.law} | {describe(f.params)} | {f.qq_correlation:.5f} | "
                 f"{f.ks_statistic:.4g} | {f.ks_pvalue:.3g} | {f.ad_statistic:.4g} | "
                 f"{f.ad_critical:.4g} | {f.verdict} |"
             )
@@ -531,15 +372,10 @@ def rank(sample, laws: Sequence[str] = LAWS) -> Ranking:
       by the few most extreme values of heavy-tailed samples.
     - The laws' ``A^2`` have different null distributions (the cases of the module docstring),
       so each is taken relative to its own 5 % point: under every law's null hypothesis the
-      excess is > 0 with probability 5 % (measured: 4.4-6.5 %, n = 50 to 3000, 1000 samples
-      per law; the KS p-values, with fitted parameters, reject normal samples 0 % of the time).
-      Far from every law (all rejected), ``A^2 ~ n`` dominates the shift, and the excess ranks
-      by the distance ``A^2`` itself.
-    - In simulation (10 cases: normal x2, lognormal sigma = 0.1, 0.3, 1, 2, exponential x2,
-      uniform x2; 100 samples each) the true law came first in 974 / 1000 at n = 300 by this
-      criterion, 954 by the QQ correlation, 940 by KS (n = 100: 902, 890, 844; n = 3000: all
-      1000 but KS 998). The QQ correlation failed on lognormal sigma = 1 (78 % right at
-      n = 300), KS on uniform samples (89 %).
+      excess is > 0 with probability 5 % (measured, as is how often this criterion finds the
+      true law against the QQ correlation and KS: docs/api/analysis.md). Far from every law
+      (all rejected), ``A^2 ~ n`` dominates the shift, and the excess ranks by the distance
+      ``A^2`` itself.
 
     Laws that cannot apply to the sample (lognormal with values <= 0) are skipped and listed in
     ``Ranking.skipped`` with the reason, rather than failing the ranking.
@@ -563,13 +399,13 @@ def rank(sample, laws: Sequence[str] = LAWS) -> Ranking:
     """
     laws = tuple(laws)
     for law in laws:
-        _check_law(law)
+        check_law(law)
     if not laws:
         raise ParameterError("laws is empty; expected a subset of " + ", ".join(LAWS))
     if len(set(laws)) != len(laws):
         raise ParameterError(f"laws = {laws} repeats a law")
     x = check_sample(sample)
-    skipped = {law: why for law in laws if (why := _domain_problem(law, x))}
+    skipped = {law: why for law in laws if (why := domain_problem(law, x))}
     fits = [goodness_of_fit(x, law) for law in laws if law not in skipped]
     if not fits:
         raise ParameterError(
