@@ -37,8 +37,8 @@ NOTE: the unsigned angle has a kink where the arms are straight (``s = +-pi``) o
 a local maximum along the signed angle) and ``sigma`` is taken as +1. So a fibre with a rest
 bend ``d0 = pi - theta0 > 0`` has two minima, bent either way:
 ``e = kb/2 (|psi| - d0)^2`` in its signed deviation ``psi`` from straight (LAMMPS's energy too;
-measured: LAMMPS and Newton converged to different ones). For ``theta0 = pi`` (straight
-fibres) the energy is smooth at ``theta = pi``.
+LAMMPS and Newton may converge to different ones: docs/lammps-notes.md). For
+``theta0 = pi`` (straight fibres) the energy is smooth at ``theta = pi``.
 
 **LAMMPS** (converted here and nowhere else): ``angle_style harmonic`` is
 ``E = K (theta - theta0)^2`` with ``theta0`` in degrees, so ``K = kb / 2`` and

@@ -1,9 +1,10 @@
 """LAMMPS data files of any atom style with bonds, read into a network (:func:`lmpnet.read`).
 
 The file is split into its header and sections by MDAnalysis (``DATAParser.grab_datafile``);
-the columns are then read here as float64 text, for the reasons
-:mod:`lmpnet.analysis.lammps_io` measured (MDAnalysis keeps float32 coordinates and sorts the
-bonds, losing their IDs, types and order). Node ``i`` is the atom of the ``i``-th row of the
+the columns are then read here as float64 text (MDAnalysis keeps float32 coordinates and sorts
+the bonds, losing their IDs, types and order: docs/own-network.md). :func:`parse_data_file` is
+the one reader of the format (:func:`lmpnet.analysis.read_lammps` reads its data file with it
+too). Node ``i`` is the atom of the ``i``-th row of the
 ``Atoms`` section sorted by atom ID, edge ``b`` the ``b``-th bond by bond ID (lmpnet's own
 files: atom ``i + 1``, bond ``b + 1``).
 
