@@ -1,4 +1,4 @@
-"""The checks of a :class:`~lmpnet.network.Network`'s fields, one small validator per field.
+"""The checks of a network's fields, one small validator per field.
 
 Each takes the value as given and returns it as the network stores it (an ``int64`` or float
 array, a tuple), or raises :class:`~lmpnet.errors.NetworkError` naming the field, the first
@@ -106,6 +106,18 @@ def has_edges(keys: np.ndarray, pairs: np.ndarray, n: int) -> np.ndarray:
     return keys[where] == query
 
 
+def _check_rows(name: str, rows: np.ndarray, n: int, twice: np.ndarray, what: str) -> None:
+    """Every node index of ``rows`` in ``[0, n)``, and no row where ``twice`` (one node used
+    twice), else ``"name[i] = [...] is out of range"`` or ``"name[i] = [...] what"``."""
+    out = (rows < 0) | (rows >= n)
+    if out.any():
+        i = first_bad(out.any(axis=1))
+        raise NetworkError(f"{name}[{i}] = {rows[i].tolist()} is out of range [0, {n})")
+    if twice.any():
+        i = first_bad(twice)
+        raise NetworkError(f"{name}[{i}] = {rows[i].tolist()} {what}")
+
+
 # -- the fields -----------------------------------------------------------------------------------
 
 
@@ -127,14 +139,7 @@ def check_edges(edges, n: int) -> np.ndarray:
     if not np.issubdtype(edges.dtype, np.integer):
         raise NetworkError(f"edges.dtype = {edges.dtype}; expected an integer type")
     edges = edges.astype(np.int64)
-    out = (edges < 0) | (edges >= n)
-    if out.any():
-        b = first_bad(out.any(axis=1))
-        raise NetworkError(f"edges[{b}] = {edges[b].tolist()} is out of range [0, {n})")
-    loops = edges[:, 0] == edges[:, 1]
-    if loops.any():
-        b = first_bad(loops)
-        raise NetworkError(f"edges[{b}] = {edges[b].tolist()} is a self-loop")
+    _check_rows("edges", edges, n, edges[:, 0] == edges[:, 1], "is a self-loop")
     key = np.sort(edges, axis=1)
     key = key[:, 0] * n + key[:, 1]
     _, counts = np.unique(key, return_counts=True)
@@ -274,14 +279,7 @@ def check_held(n: int, edges: np.ndarray, boundary: np.ndarray) -> None:
 
 def _check_triplets(angles, n: int, edges: np.ndarray) -> None:
     """Every angle's nodes in range, two different arms, both edges, no angle twice."""
-    out = (angles < 0) | (angles >= n)
-    if out.any():
-        a = first_bad(out.any(axis=1))
-        raise NetworkError(f"angles[{a}] = {angles[a].tolist()} is out of range [0, {n})")
-    same = angles[:, 0] == angles[:, 2]
-    if same.any():
-        a = first_bad(same)
-        raise NetworkError(f"angles[{a}] = {angles[a].tolist()} has the same arm twice")
+    _check_rows("angles", angles, n, angles[:, 0] == angles[:, 2], "has the same arm twice")
     keys = edge_keys(edges, n)
     for arm, cols in (("(i, c)", [0, 1]), ("(c, j)", [1, 2])):
         missing = ~has_edges(keys, angles[:, cols], n)

@@ -9,7 +9,7 @@ as a :class:`~lmpnet.network.Network`. :func:`from_networkx` is
 from __future__ import annotations
 
 import hashlib
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -92,19 +92,9 @@ def assemble(
     )  # fmt: skip
 
 
-def from_networkx(
-    graph,
-    pos: str | Mapping | None = "pos",
-    *,
-    boundary: Boundary | str | np.ndarray | None = None,
-    strict: bool = False,
-    cell: Sequence[float] | None = None,
-    k: str | float = "k",
-    rest_length: str | float = "rest_length",
-    l_tri: float = 1.0,
-) -> Network:
+def from_networkx(graph, pos: str | Mapping | None = "pos", **options) -> Network:
     """A network from a ``networkx`` graph: :meth:`lmpnet.network.Network.from_networkx`
-    (which documents the arguments), the inverse of :meth:`~lmpnet.network.Network.to_networkx`.
+    (which documents ``pos`` and the ``options``: ``boundary``, ``strict``, ``cell``, ``k``,
+    ``rest_length``, ``l_tri``), the inverse of :meth:`~lmpnet.network.Network.to_networkx`.
     """
-    return Network.from_networkx(graph, pos, boundary=boundary, strict=strict, cell=cell, k=k,
-                                 rest_length=rest_length, l_tri=l_tri)  # fmt: skip
+    return Network.from_networkx(graph, pos, **options)
