@@ -12,8 +12,9 @@ no held boundary: one node is held (``boundary`` marks it), which fixes the rigi
 the energy is invariant under and changes nothing else (its force vanishes at equilibrium,
 since the forces of a translation-invariant energy sum to zero).
 
-Networks are built only through validation: every array is copied, checked and made read-only
-when the network is created, so a :class:`Network` that exists is a valid one.
+Networks are built only through validation: every array is copied, checked
+(:mod:`lmpnet.network_checks`) and made read-only when the network is created, so a
+:class:`Network` that exists is a valid one. Its networkx form, both ways: :mod:`lmpnet.graphs`.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from lmpnet.angles import DEFAULT_MAX_DEVIATION, choose_angles
+from lmpnet.assembly import Boundary
 from lmpnet.errors import NetworkError
 from lmpnet.graphs import from_graph, to_graph
 from lmpnet.network_checks import (
@@ -380,7 +382,7 @@ class Network:
         graph,
         pos: str | Mapping | None = "pos",
         *,
-        boundary=None,
+        boundary: Boundary | str | np.ndarray | None = None,
         strict: bool = False,
         cell: Sequence[float] | None = None,
         k: str | float = "k",
