@@ -2,117 +2,33 @@
 
 :func:`relax_ensemble` builds ``make_network(kind, seed=s, **params)`` for every seed ``s`` and
 relaxes it with :func:`lmpnet.relax`; :func:`map_tasks` is the general form (one call per
-argument tuple), used also by :mod:`lmpnet.sweep`. Calls run in a
-:class:`concurrent.futures.ProcessPoolExecutor` (``spawn`` start method: a LAMMPS/MPI library
-already loaded in the parent is never forked; the pool is kept for the next ensemble of the same
-size; the workers do not import the calling script, so no ``__main__`` guard is needed, and
-ignore Ctrl-C, which stops them from the parent) and come back in the order of the tasks,
-whatever order they finish in. Each realization
-depends on its seed only, so the same seeds give the same results bit for bit, in one process
-or many.
+argument tuple), used also by :mod:`lmpnet.sweep`. Calls run in the
+pool of :func:`lmpnet.scheduler.pool` (``spawn`` workers: a LAMMPS/MPI library already loaded
+in the parent is never forked; kept for the next ensemble of the same size; they do not import
+the calling script, so no ``__main__`` guard is needed, and ignore Ctrl-C, which stops them
+from the parent) and come back in the order of the tasks, whatever order they finish in.
+Each realization depends on its seed only, so the same seeds give the same results bit for
+bit, in one process or many.
 
 Results are returned in memory; for a results store, resume and Dask clusters see :mod:`lmpnet.run`.
 """
 
 from __future__ import annotations
 
-import atexit
-import multiprocessing
-import multiprocessing.context
-import os
-import signal
-import sys
-import types
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
 from tqdm.auto import tqdm
 
+from lmpnet import scheduler
 from lmpnet.checks import check_seeds
-from lmpnet.errors import ConvergenceError, ParameterError
+from lmpnet.errors import ConvergenceError
 from lmpnet.generate import make_network
 from lmpnet.relaxation import Relaxed, relax
 
 __all__ = ["map_tasks", "relax_ensemble"]
-
-
-_POOLS: dict[int | tuple[int, str], ProcessPoolExecutor] = {}
-
-
-class _WorkerProcess(multiprocessing.context.SpawnProcess):
-    """A ``spawn`` worker that does not import the calling script and ignores Ctrl-C.
-
-    A ``spawn`` child normally runs the parent's ``__main__`` file again (as ``__mp_main__``),
-    which is why a plain script without an ``if __name__ == "__main__":`` guard fails: its
-    children start the study again, and Python refuses to start a pool during their start-up.
-    lmpnet's workers run lmpnet's own functions only, so they need nothing of the script: the
-    child is started while ``sys.modules["__main__"]`` is an empty module (no file to run). And
-    it is started with SIGINT blocked (a mask the child inherits through ``exec``), so a
-    Ctrl-C reaches only the parent, which stops the workers and keeps what came back, instead of
-    every worker printing its own traceback.
-
-    SIGINT is *blocked* (not ignored) in this thread while the child starts: the child inherits
-    the blocked mask through ``fork`` and ``exec`` and so never acts on Ctrl-C, while a Ctrl-C
-    that arrives in that window stays pending for the parent and is delivered as soon as the
-    mask is restored (ignoring it would lose it, and the run would go on to the end).
-    """
-
-    @staticmethod
-    def _Popen(process_obj):
-        main = sys.modules["__main__"]
-        sys.modules["__main__"] = types.ModuleType("__main__")
-        previous = None
-        if hasattr(signal, "pthread_sigmask"):
-            previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-        try:
-            return multiprocessing.context.SpawnProcess._Popen(process_obj)
-        finally:
-            sys.modules["__main__"] = main
-            if previous is not None:
-                signal.pthread_sigmask(signal.SIG_SETMASK, previous)
-
-
-class _WorkerContext(multiprocessing.context.SpawnContext):
-    Process = _WorkerProcess
-
-
-def _pool(processes: int, main: bool = False) -> ProcessPoolExecutor:
-    """A pool of ``processes`` workers, started once and kept for the next ensembles.
-
-    Starting a ``spawn`` worker costs seconds (a fresh interpreter imports lmpnet and LAMMPS),
-    more than relaxing a network: one pool serves every ensemble of a script. The workers do not
-    import the calling script (:class:`_WorkerProcess`: a script needs no ``__main__`` guard);
-    ``main=True`` gives plain ``spawn`` workers that do, for a task defined in the script itself
-    (which then needs the guard, as for any ``spawn`` pool).
-    """
-    key = (processes, "main") if main else processes
-    pool = _POOLS.get(key)
-    if pool is None:
-        context = multiprocessing.get_context("spawn") if main else _WorkerContext()
-        pool = _POOLS[key] = ProcessPoolExecutor(processes, mp_context=context)
-    return pool
-
-
-def _stop(pool: ProcessPoolExecutor) -> None:
-    """Stop ``pool`` now: its queued tasks cancelled, its running workers terminated."""
-    for key, kept in list(_POOLS.items()):
-        if kept is pool:
-            del _POOLS[key]
-    processes = list((getattr(pool, "_processes", None) or {}).values())  # no public way
-    pool.shutdown(wait=False, cancel_futures=True)
-    for process in processes:
-        process.terminate()
-    for process in processes:
-        process.join(5)
-
-
-@atexit.register
-def _shutdown_pools() -> None:
-    for pool in _POOLS.values():
-        pool.shutdown(cancel_futures=True)
-    _POOLS.clear()
 
 
 def map_tasks(
@@ -144,11 +60,7 @@ def map_tasks(
         Exception: the first exception a task raised (pending tasks are cancelled).
     """
     tasks = [tuple(task) for task in tasks]
-    if processes is None:
-        processes = os.cpu_count() or 1
-    if isinstance(processes, bool) or not isinstance(processes, int) or processes < 1:
-        raise ParameterError(f"processes = {processes!r}; expected an integer >= 1 or None")
-    processes = max(1, min(processes, len(tasks)))
+    processes = max(1, min(scheduler.check_processes(processes), len(tasks)))
     results: list[Any] = [None] * len(tasks)
     with tqdm(total=len(tasks), desc=desc, unit="task", disable=not progress) as bar:
         if processes == 1:
@@ -156,7 +68,7 @@ def map_tasks(
                 results[index] = function(*task)
                 bar.update()
             return results
-        pool = _pool(processes, main=getattr(function, "__module__", None) == "__main__")
+        pool = scheduler.pool(processes, main=getattr(function, "__module__", None) == "__main__")
         futures = {pool.submit(function, *task): index for index, task in enumerate(tasks)}
         try:
             for future in as_completed(futures):
@@ -166,7 +78,7 @@ def map_tasks(
             for future in futures:
                 future.cancel()
             if isinstance(error, (BrokenProcessPool, KeyboardInterrupt)):
-                _stop(pool)  # a dead worker or Ctrl-C: stop the others, start afresh next time
+                scheduler.stop(pool)  # a dead worker or Ctrl-C: stop the others, afresh next time
             raise
     return results
 

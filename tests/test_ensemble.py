@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import lmpnet.ensemble
+import lmpnet.scheduler
 from lmpnet import ConvergenceError, ParameterError, Relaxed, make_network, relax
 from lmpnet.ensemble import map_tasks, relax_ensemble
 
@@ -49,9 +50,9 @@ def test_two_processes_give_the_same_results_as_one(serial):
 
 def test_the_worker_pool_is_kept_for_the_next_ensemble(serial):
     relax_ensemble("I", [0, 1], processes=2, progress=False, **SMALL)
-    pool = lmpnet.ensemble._POOLS[2]
+    pool = lmpnet.scheduler._POOLS[2]
     again = relax_ensemble("I", [1, 0], processes=2, progress=False, **SMALL)
-    assert lmpnet.ensemble._POOLS[2] is pool
+    assert lmpnet.scheduler._POOLS[2] is pool
     assert [r.network.seed for r in again] == [1, 0]
 
 
