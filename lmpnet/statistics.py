@@ -18,7 +18,7 @@ node count:
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -30,6 +30,7 @@ from lmpnet.relaxation import Relaxed
 __all__ = [
     "SCALARS",
     "TABLE_COLUMNS",
+    "aggregate",
     "ensemble_statistics",
     "network_statistics",
     "statistics_table",
@@ -180,17 +181,27 @@ def ensemble_statistics(items: Iterable, ddof: int = 1) -> dict[str, Any]:
             "realization or for none"
         )
     rows = [network_statistics(network, relaxed) for network, relaxed in pairs]
-    out: dict[str, Any] = {"n_realizations": len(rows)}
-    for key in SCALARS:
-        values = np.array([row[key] for row in rows], dtype=float)
-        out[key] = float(values.mean())
-        n = len(values)
-        out[key + "_std"] = float(values.std(ddof=ddof)) if n > ddof else math.nan
+    out = aggregate(rows, ddof)
     pooled: dict[int, int] = {}
     for row in rows:
         for degree, count in row["degree_histogram"].items():
             pooled[degree] = pooled.get(degree, 0) + count
     out["degree_histogram"] = dict(sorted(pooled.items()))
+    return out
+
+
+def aggregate(rows: Sequence[Mapping[str, Any]], ddof: int = 1) -> dict[str, Any]:
+    """The mean of each :data:`SCALARS` entry of ``rows`` (:func:`network_statistics` dicts,
+    one per realization, e.g. read back from a store) under its key, its standard deviation
+    (``ddof`` as in :func:`ensemble_statistics`; NaN for ``n <= ddof``) under ``key + "_std"``,
+    and ``n_realizations``."""
+    if not rows:
+        raise ParameterError("rows is empty: an ensemble needs at least one realization")
+    out: dict[str, Any] = {"n_realizations": len(rows)}
+    for key in SCALARS:
+        values = np.array([row[key] for row in rows], dtype=float)
+        out[key] = float(values.mean())
+        out[key + "_std"] = float(values.std(ddof=ddof)) if len(values) > ddof else math.nan
     return out
 
 

@@ -31,6 +31,7 @@ import pytest
 
 import lmpnet
 import lmpnet.run
+import lmpnet.scheduler
 from lmpnet.records import record_to_mapping
 from lmpnet.run import read_results, run_scene, summarize
 from lmpnet.scene import load_scene, run_realization
@@ -296,7 +297,7 @@ def _dies_on_seed_1(text: str, seed: int):
 
 
 def test_a_worker_that_dies_fails_only_its_own_realization():
-    outcomes = dict(lmpnet.run._in_pool([(s, "", s) for s in range(5)], 2, task=_dies_on_seed_1))
+    outcomes = dict(lmpnet.scheduler.outcomes(_dies_on_seed_1, [(s, "", s) for s in range(5)], 2))
     assert sorted(outcomes) == [0, 1, 2, 3, 4]
     status, info, _ = outcomes[1]
     assert status == "failed" and info["error_type"] == "BrokenProcessPool"

@@ -24,6 +24,7 @@ import pytest
 
 import lmpnet
 import lmpnet.scene
+import lmpnet.scene.loading
 from lmpnet.bending import PAIRS
 from lmpnet.engines.lammps import engine as lammps_engine
 from lmpnet.engines.lammps import library
@@ -191,7 +192,7 @@ def test_schema_errors_name_the_key_and_the_value(no_lammps, text, expected):
 
 
 def test_docstring_examples():
-    result = doctest.testmod(lmpnet.scene, raise_on_error=False)
+    result = doctest.testmod(lmpnet.scene.loading, raise_on_error=False)
     assert result.attempted > 0 and result.failed == 0
 
 

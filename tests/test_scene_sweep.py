@@ -36,6 +36,7 @@ import numpy as np
 import pytest
 
 import lmpnet
+import lmpnet.run.summary
 from lmpnet.errors import ParameterError
 from lmpnet.run import draw_figures, realization_scalars, run_scene, summarize
 from lmpnet.scene import load_scene, plan, run_realization
@@ -258,7 +259,7 @@ def test_collapsed_lengths_are_left_out_of_the_ranking_and_said():
     ranking = summary["rank"]["lengths"]["relaxed"]
     assert ranking.n == pooled.size - collapsed and not ranking.skipped
     assert summary["pool"]["lengths"]["relaxed"].size == pooled.size  # the pool keeps them
-    report_lines = "\n".join(lmpnet.run._summary_lines(summary))
+    report_lines = "\n".join(lmpnet.run.summary.summary_lines(summary))
     assert f"{collapsed} of {pooled.size} values <= 1e-06 (collapsed) left out" in report_lines
 
 
@@ -267,13 +268,13 @@ def test_kept_collapsed_lengths_are_ranked_and_said():
     pooled = np.concatenate([r["lengths"]["relaxed"] for r in results])
     ranking = summary["rank"]["lengths"]["relaxed"]
     assert ranking.n == pooled.size and "excluded" not in summary
-    assert "collapsed values kept" in "\n".join(lmpnet.run._summary_lines(summary))
+    assert "collapsed values kept" in "\n".join(lmpnet.run.summary.summary_lines(summary))
 
 
 def test_a_skipped_law_is_said_with_its_reason():
     sample = np.concatenate([np.zeros(5), np.random.default_rng(0).uniform(0.5, 1.5, 200)])
     ranking = lmpnet.analysis.rank(sample)
-    line = lmpnet.run._ranking_line("lengths", "relaxed", ranking, None)
+    line = lmpnet.run.summary.ranking_line("lengths", "relaxed", ranking, None)
     assert "lognormal skipped: the lognormal law needs positive data; the sample has 5" in line
 
 
