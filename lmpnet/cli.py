@@ -197,26 +197,8 @@ the seeds of each point. A scene that measures "figures" gets them from `lmpnet 
 into RESULTS_figures/."""
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="lmpnet",
-        description="Disordered elastic networks relaxed and sheared with LAMMPS.",
-        epilog="Run `lmpnet COMMAND --help` for each command's options and examples.\n"
-        "quick start:  lmpnet run quick && lmpnet plot quick.h5",
-        formatter_class=_Formatter,
-    )
-    import lmpnet
-
-    parser.add_argument("--version", action="version", version=f"lmpnet {lmpnet.__version__}")
-    parser.add_argument("--verbose", "-v", action="count", default=0,
-                        help="log what lmpnet does to stderr as it happens (the LAMMPS engine's "
-                        "recovery attempts, store repairs); -vv adds every relaxation")  # fmt: skip
-    commands = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-
-    def command(name, help_, description, epilog=None):
-        return commands.add_parser(name, help=help_, description=textwrap.fill(description, 92),
-                                   epilog=epilog, formatter_class=_Formatter)  # fmt: skip
-
+def _add_info(command) -> None:
+    """The ``info`` command."""
     info = command(
         "info",
         "the LAMMPS build: version, packages, MPI/OpenMP, where it was loaded from",
@@ -226,6 +208,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     info.set_defaults(run=_info)
 
+
+def _add_scenes(command) -> None:
+    """The ``scenes`` command."""
     scenes = command(
         "scenes",
         "the bundled scenes, one line each (one per figure and table of the paper, and quick)",
@@ -237,6 +222,9 @@ def build_parser() -> argparse.ArgumentParser:
                         help="a scene to print, bundled or a file (default: list all)")  # fmt: skip
     scenes.set_defaults(run=_scenes)
 
+
+def _add_run(command) -> None:
+    """The ``run`` command."""
     run = command(
         "run",
         "run a scene's realizations in parallel into a results store (resumable)",
@@ -262,6 +250,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     run.set_defaults(run=_run)
 
+
+def _add_deck(command) -> None:
+    """The ``deck`` command."""
     deck = command(
         "deck",
         "write the LAMMPS input of each realization, to run with lmp or mpiexec",
@@ -277,6 +268,9 @@ def build_parser() -> argparse.ArgumentParser:
                       help="only the realization of seed S (default: every seed)")  # fmt: skip
     deck.set_defaults(run=_deck)
 
+
+def _add_plot(command) -> None:
+    """The ``plot`` command."""
     plot = command(
         "plot",
         "draw the figures of a results store as PNG files",
@@ -287,6 +281,31 @@ def build_parser() -> argparse.ArgumentParser:
     plot.add_argument("--output", "-o", metavar="DIR", default=None,
                       help="folder for the PNGs (default: RESULTS_figures beside it)")  # fmt: skip
     plot.set_defaults(run=_plot)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``lmpnet`` command's parser: one sub-command per ``_add_NAME``."""
+    parser = argparse.ArgumentParser(
+        prog="lmpnet",
+        description="Disordered elastic networks relaxed and sheared with LAMMPS.",
+        epilog="Run `lmpnet COMMAND --help` for each command's options and examples.\n"
+        "quick start:  lmpnet run quick && lmpnet plot quick.h5",
+        formatter_class=_Formatter,
+    )
+    import lmpnet
+
+    parser.add_argument("--version", action="version", version=f"lmpnet {lmpnet.__version__}")
+    parser.add_argument("--verbose", "-v", action="count", default=0,
+                        help="log what lmpnet does to stderr as it happens (the LAMMPS engine's "
+                        "recovery attempts, store repairs); -vv adds every relaxation")  # fmt: skip
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+
+    def command(name, help_, description, epilog=None):
+        return commands.add_parser(name, help=help_, description=textwrap.fill(description, 92),
+                                   epilog=epilog, formatter_class=_Formatter)  # fmt: skip
+
+    for add in (_add_info, _add_scenes, _add_run, _add_deck, _add_plot):
+        add(command)
     return parser
 
 

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from lmpnet.checks import check_integer
 from lmpnet.errors import ParameterError
 from lmpnet.network import Network
 from lmpnet.relaxation import Relaxed
@@ -169,8 +170,7 @@ def ensemble_statistics(items: Iterable, ddof: int = 1) -> dict[str, Any]:
         >>> stats["n_realizations"], stats["n_edges"] > 0, stats["n_edges_std"] > 0
         (3, True, True)
     """
-    if not isinstance(ddof, (int, np.integer)) or isinstance(ddof, bool) or ddof < 0:
-        raise ParameterError(f"ddof = {ddof!r}; expected an integer >= 0")
+    ddof = check_integer("ddof", ddof, lo=0)
     pairs = [_split(item, b) for b, item in enumerate(items)]
     if not pairs:
         raise ParameterError("items is empty: an ensemble needs at least one realization")
