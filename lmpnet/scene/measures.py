@@ -29,10 +29,11 @@ import numpy as np
 
 from lmpnet import analysis, plot, rigidity
 from lmpnet import statistics as stats
+from lmpnet.analysis.affinity import nonaffinity, nonaffinity_bound
 from lmpnet.errors import ParameterError
 from lmpnet.failure import load_to_failure
 from lmpnet.relaxation import Relaxed
-from lmpnet.shear import shear_modulus, stress_strain
+from lmpnet.shear import shear, shear_modulus, stress_strain
 
 __all__ = ["MEASURES", "SHEARS", "Figure", "Measure", "record", "relaxed_of"]
 
@@ -168,6 +169,37 @@ def _draw_stress_strain(ax, d):
     plot.stress_strain(ax, [r["stress_strain"]["gammas"] for r in d.results],
                        [r["stress_strain"]["shear_stress"] for r in d.results],
                        [f"seed {r['seed']}" for r in d.results])  # fmt: skip
+    return True
+
+
+# -- the non-affinity of the shear response -----------------------------------------------------
+
+
+def _nonaffinity(scene, plan, seed, state):
+    modulus = state.get("shear_modulus")
+    if modulus is not None:  # the modulus's +gamma state, already relaxed
+        relaxed, sheared = modulus.relaxed, modulus.sheared[0]
+    else:
+        relaxed = relaxed_of(state, "nonaffinity")
+        sheared = shear(relaxed, scene.shear.gamma, **plan.relax_options)
+    return {"value": nonaffinity(relaxed, sheared), "gamma": sheared.gamma - relaxed.gamma,
+            "error_bound": nonaffinity_bound(relaxed, sheared)}  # fmt: skip
+
+
+def _pool_nonaffinity(scene, results):
+    value = _per_seed(results, "nonaffinity", "value").astype(float)
+    return {"value": value, "mean": float(value.mean()), "std": _std(value)}
+
+
+def _nonaffinity_lines(summary, over):
+    entry = summary["pool"]["nonaffinity"]
+    return [f"  non-affinity Gamma = {entry['mean']:.6g} +- {entry['std']:.3g} (std; "
+            f"<|u - u_affine|^2> / (gamma^2 l_tri^2) over interior nodes, {over})"]
+
+
+def _draw_nonaffinity(ax, d):
+    plot.per_seed(ax, d.seeds, [r["nonaffinity"]["value"] for r in d.results],
+                  "non-affinity Gamma")  # fmt: skip
     return True
 
 
@@ -392,6 +424,17 @@ MEASURES: Mapping[str, Measure] = MappingProxyType({
         deck="NOT in the deck: failure (breaking springs between relaxations is "
              "lmpnet's loop, lmpnet.failure.load_to_failure): run it with lmpnet run",
         figures=(Figure("failure.png", _draw_failure),)),
+    "nonaffinity": Measure(
+        ("relax", "nonaffinity"), ("pool",), False,
+        "non-affinity Gamma = <|u - u_affine|^2> / (gamma^2 l_tri^2) of the shear response",
+        run={"nonaffinity": ("Gamma of the state sheared by +shear.gamma (the modulus's, or "
+                             "sheared here) against the affine image of the relaxed state "
+                             "(lmpnet.analysis.affinity.nonaffinity)", _nonaffinity)},
+        effect="shear", pool=_pool_nonaffinity, lines=_nonaffinity_lines,
+        headline=("nonaffinity.value", "Gamma"),
+        deck="NOT in the deck: nonaffinity (lmpnet.analysis.affinity.nonaffinity of the "
+             "relaxed and the +gamma sheared dumps): run it with lmpnet run",
+        figures=(Figure("nonaffinity.png", _draw_nonaffinity),)),
     "statistics": Measure(
         ("relax", "statistics"), ("statistics_table",), False,
         "the appendix statistics (one column is relaxed / initial length)",
