@@ -63,6 +63,15 @@ def test_the_regular_lattice_is_affine(law, engine):
     assert 0 <= value <= bound and bound < 1e-6
 
 
+@pytest.mark.parametrize("engine", ["reference", "lammps"])
+def test_a_periodic_cell_sheared_by_its_tilt_is_measured_alike(engine):
+    """A periodic cell is sheared by tilting it: positions are not wrapped, Gamma is the same
+    measure (zero for the lattice, within its bound)."""
+    net = lmpnet.make_network("I", seed=0, nx=10, ny=10, periodic=True)
+    m = shear_modulus(net, "quartic", engine, gamma=GAMMA)
+    assert nonaffinity(m.relaxed, m.sheared[0]) <= nonaffinity_bound(m.relaxed, m.sheared[0])
+
+
 @pytest.mark.parametrize(("kind", "params"), [("II", {"dl": 0.2}),
                                               ("III", {"delete_fraction": 0.2})])  # fmt: skip
 def test_lammps_and_the_reference_engine_agree_within_their_bounds(kind, params):
