@@ -10,12 +10,14 @@ old ``generate`` reader (verbatim), as an older lmpnet would read a new store.
 from __future__ import annotations
 
 import dataclasses
+import importlib
 
 import numpy as np
 import pytest
 
 import lmpnet
 import lmpnet.scene
+
 from lmpnet.network import Network
 from lmpnet.store import Store
 from lmpnet.store.records import (
@@ -32,6 +34,7 @@ from lmpnet.store.records import (
     stage_network,
 )
 
+scene_plan = importlib.import_module("lmpnet.scene.plan")  # the module, not the function plan
 SCENE = '[network]\nkind = "I"\n'
 SCENE_8 = '[network]\nkind = "I"\nnx = 8\nny = 8\n[measure]\nquantities = ["lengths"]\n'
 _NAMES = ("positions", "edges", "boundary", "k", "l0", "rest_length", "stiffness_disorder")
@@ -122,7 +125,7 @@ def test_a_network_has_one_layout(network):
 def test_the_generate_stage_is_the_networks_layout():
     scene = lmpnet.scene.load_scene(SCENE_8)
     state: dict = {}
-    out = lmpnet.scene._generate(scene, lmpnet.scene.plan(scene), 0, state)  # as run_realization
+    out = scene_plan._generate(scene, lmpnet.scene.plan(scene), 0, state)  # as run_realization
     want = network_to_mapping(state["network"])
     assert set(out) - set(want) == {"n_nodes", "n_edges", "area"}  # derived, for readers
     assert set(want) <= set(out)
