@@ -17,7 +17,6 @@ import pytest
 
 import lmpnet
 import lmpnet.scene
-
 from lmpnet.network import Network
 from lmpnet.store import Store
 from lmpnet.store.records import (
