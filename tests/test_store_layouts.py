@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 import lmpnet
+import lmpnet.run
 import lmpnet.scene
 from lmpnet.network import Network
 from lmpnet.store import Store
@@ -185,11 +186,10 @@ def test_a_relax_stage_without_its_law_takes_the_stores_scene(tmp_path):
     store = Store.create(tmp_path / "run.h5", text)
     stages = {"generate": _old_generate_stage(network), "relax": relax}
     store.write_realization("seed_00000", *mapping_to_record(stages))
-    got = store.read_realization("seed_00000").relaxed()
+    with pytest.raises(KeyError, match=r"read it with lmpnet\.run\.read_realization"):
+        store.read_realization("seed_00000").relaxed()  # the store does not read its scene
+    got = lmpnet.run.read_realization(store, "seed_00000").relaxed()
     assert (got.law, got.engine, got.ftol) == ("quartic", "reference", 1e-9)
     assert np.array_equal(got.positions, relaxed.positions)
     scale = np.abs(relaxed.bond_forces).max()  # recomputed at the positions: round-off apart
     assert np.allclose(got.bond_forces, relaxed.bond_forces, rtol=0, atol=1e-12 * scale)
-    alone = Store(tmp_path / "run.h5").read_realization("seed_00000")
-    with pytest.raises(KeyError, match="does not say which law"):
-        type(alone)(alone.key, alone.status, alone.arrays, alone.attrs, alone.info).relaxed()

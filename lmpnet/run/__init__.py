@@ -18,13 +18,18 @@ The workers are :mod:`lmpnet.scheduler`'s. Example::
 
 from lmpnet.run.decks import deck_protocol, write_decks
 from lmpnet.run.figures import FIGURES, draw_figures
-from lmpnet.run.realization import aggregate_scalars, read_results, realization_scalars
+from lmpnet.run.realization import (
+    aggregate_scalars,
+    read_realization,
+    read_results,
+    realization_scalars,
+)
 from lmpnet.run.report import Interrupted, RunReport
 from lmpnet.run.runner import run_scene
 from lmpnet.run.summary import summarize, summarize_sweep
 
 __all__ = [
     "FIGURES", "Interrupted", "RunReport", "aggregate_scalars", "deck_protocol", "draw_figures",
-    "read_results", "realization_scalars", "run_scene", "summarize", "summarize_sweep",
-    "write_decks",
+    "read_realization", "read_results", "realization_scalars", "run_scene", "summarize",
+    "summarize_sweep", "write_decks",
 ]  # fmt: skip

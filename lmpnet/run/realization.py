@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -17,10 +18,10 @@ import numpy as np
 from lmpnet.errors import ConvergenceError
 from lmpnet.scene import Scene, load_scene, plan, run_realization
 from lmpnet.scheduler import failure_info
-from lmpnet.store import Store, realization_key
+from lmpnet.store import Realization, Store, realization_key
 
-__all__ = ["Task", "aggregate_scalars", "read_results", "realization_scalars", "realize",
-           "scene_of", "tasks"]  # fmt: skip
+__all__ = ["Task", "aggregate_scalars", "read_realization", "read_results",
+           "realization_scalars", "realize", "scene_of", "tasks"]  # fmt: skip
 
 Task = tuple[str, str, int]
 """One realization to compute: ``(key, scene text, seed)``; its outcome comes back by key."""
@@ -61,6 +62,24 @@ def tasks(scene: Scene, text: str) -> list[Task]:
         return [(realization_key(seed), text, seed) for seed in scene.seeds]
     return [(f"{point.name}_{realization_key(seed)}", point.scene.to_toml(), seed)
             for point in scene.points for seed in scene.seeds]  # fmt: skip
+
+
+def read_realization(store: Store, key: str) -> Realization:
+    """Realization ``key`` of ``store``, knowing the law, engine and tolerance of its scene (a
+    sweep: its point's), which a relax stage written before it recorded them needs for
+    :meth:`~lmpnet.store.Realization.relaxed`.
+
+    The store keeps its scene as text and does not read it (the scene is a floor above it).
+    """
+    realization = store.read_realization(key)
+    try:
+        scene = scene_of(store.scene_text)
+        if scene.is_sweep:
+            scene = scene.points[int(key[1:4])].scene
+    except (ValueError, IndexError, OSError):
+        return realization
+    setting = {"law": scene.law.name, "engine": scene.engine.name, "ftol": scene.engine.ftol}
+    return replace(realization, relax_setting=setting)
 
 
 def read_results(store: Store, keys: Sequence[str] | None = None) -> list[dict[str, Any]]:

@@ -32,9 +32,10 @@ class Realization:
             attribute ``energy`` of the group ``relaxed``), JSON ones decoded.
         info: what the store recorded: ``written_at``, ``written_by``, ``lmpnet_version``,
             ``lammps_version``; for a failure ``error``, ``error_type`` and ``traceback``.
-        relax_setting: ``{"law", "engine", "ftol"}`` of the store's scene (from
-            :meth:`~lmpnet.store.Store.read_realization`): where :meth:`relaxed` finds them for
-            a realization written before its ``relax`` stage recorded them; None: unknown.
+        relax_setting: ``{"law", "engine", "ftol"}`` of the store's scene (given by
+            :func:`lmpnet.run.read_realization`, which reads the scene): where :meth:`relaxed`
+            finds them for a realization written before its ``relax`` stage recorded them;
+            None: unknown.
     """
 
     key: str
@@ -95,7 +96,8 @@ class Realization:
         if relax.get("law") is None and self.relax_setting is None:
             raise KeyError(
                 f"realization {self.key!r}: its relax stage does not say which "
-                "law it relaxed (read it with Store.read_realization)"
+                "law it relaxed (read it with lmpnet.run.read_realization(store, key), which "
+                "takes them from the store's scene)"
             )
         network = network_from_mapping(stages["generate"])
         return relaxed_from_mapping(relax, network, self.relax_setting)

@@ -101,7 +101,6 @@ class Store:
             )
         self.repaired: list[str] = []
         """What :meth:`repair` (and :meth:`create`) moved aside, one line each."""
-        self._scene = None  # the parsed scene, read when first needed (_relax_setting)
         self._scene_text, self._provenance = read_meta((self._meta_file, self.path))
 
     @classmethod
@@ -171,21 +170,6 @@ class Store:
 
     def _meta_source(self) -> Path:
         return self._meta_file if self._meta_file.exists() else self.path
-
-    def _relax_setting(self, key: str) -> dict[str, Any] | None:
-        """The law, engine and tolerance the store's scene relaxes realization ``key`` with (a
-        sweep: its point's), or None when the scene cannot be read."""
-        from lmpnet.scene import load_scene
-
-        try:
-            if self._scene is None:  # parsed once per store (parsing validates it)
-                self._scene = load_scene(self.scene_text)
-            scene = self._scene
-            if scene.is_sweep:
-                scene = scene.points[int(key[1:4])].scene
-        except (ValueError, IndexError, OSError):
-            return None
-        return {"law": scene.law.name, "engine": scene.engine.name, "ftol": scene.engine.ftol}
 
     @property
     def scene_text(self) -> str:
@@ -287,7 +271,7 @@ class Store:
                 continue
             info = {name: attrs.pop(name) for name in INFO if name in attrs}
             del info["key"], info["status"]
-            return Realization(key, status, arrays, attrs, info, self._relax_setting(key))
+            return Realization(key, status, arrays, attrs, info)
         raise KeyError(f"{key!r} vanished from the store at {self.path} while being read")
 
     @property
