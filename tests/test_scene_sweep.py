@@ -427,3 +427,14 @@ def test_a_sweep_gets_one_deck_folder_per_point(tmp_path):
         return next(line.split()[1] for line in deck if line.startswith("bond_style"))
 
     assert [style(f"p{i:03d}") for i in range(4)] == ["harmonic", "class2"] * 2  # the laws
+
+
+def test_a_sweep_over_the_class_writes_back_without_one_class_defaults():
+    # class I's defaults (nx, ny, dl, ...) are no parameters of class IV: to_toml says neither's
+    text = ('[network]\nrealizations = 1\n[sweep]\n"network.kind" = ["I", "IV"]\n'
+            '[measure]\nquantities = ["lengths"]\n')  # fmt: skip
+    scene = load_scene(text)
+    again = load_scene(scene.to_toml())
+    assert again == scene
+    assert [p.scene.network.kind for p in again.points] == ["I", "IV"]
+    assert "nx" not in scene.to_dict()["network"]

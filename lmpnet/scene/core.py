@@ -216,9 +216,7 @@ class Scene:
                 if key != "extra":
                     out.get(section, {}).pop(name, None)
             missing = object()
-            for point in self.points[1:]:  # a default an extra point does not share: unsaid
-                if not point.extra:
-                    continue
+            for point in self.points[1:]:  # a default another point does not share: unsaid
                 theirs = point.scene.to_dict()
                 for section, table in out.items():
                     for name in list(table):
