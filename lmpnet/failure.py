@@ -5,7 +5,7 @@ two modes, the boundary always held at the affine image of where it is held unlo
 (:attr:`lmpnet.network.Network.start_positions`: the lattice sites of classes I-III):
 
 - ``"shear"``: simple shear, ``x = x0 + gamma (y0 - y_c)``
-  (:func:`lmpnet.relaxation.sheared_positions`);
+  (:func:`lmpnet.geometry.sheared_positions`);
 - ``"stretch"``: uniaxial stretch along y, ``y = y_c + (1 + eps) (y0 - y_c)``.
 
 After each increment the interior is relaxed (:func:`lmpnet.relax`, any engine and law), and
@@ -45,8 +45,9 @@ from scipy.sparse.csgraph import connected_components
 from tqdm.auto import tqdm
 
 from lmpnet.errors import ParameterError
+from lmpnet.geometry import affine_positions
 from lmpnet.network import Network
-from lmpnet.relaxation import Relaxed, relax, sheared_positions, step_options
+from lmpnet.relaxation import Relaxed, relax, sessions, step_options
 from lmpnet.shear import stress, stress_error
 
 __all__ = [
@@ -65,16 +66,6 @@ UNTIL = ("rigidity", "max_strain")
 """When :func:`load_to_failure` stops (its ``until`` argument)."""
 COMPONENTS = {"shear": (0, 1), "stretch": (1, 1)}
 """The stress component each mode loads."""
-
-
-def affine_positions(network: Network, positions: np.ndarray, mode: str, strain: float):
-    """``(N, d)`` ``positions`` deformed by ``strain`` in ``mode`` about the cell's centre."""
-    if mode == "shear":
-        return sheared_positions(network, positions, strain)
-    y_c = 0.5 * (network.cell[1] + network.cell[network.dim + 1])
-    out = np.array(positions, dtype=float)
-    out[:, 1] = y_c + (1.0 + strain) * (out[:, 1] - y_c)
-    return out
 
 
 def spans(network: Network) -> bool:
@@ -279,6 +270,12 @@ def load_to_failure(
     if relaxed.gamma != 0:
         raise ParameterError(f"relaxed.gamma = {relaxed.gamma!r}; expected an unsheared state")
     options.setdefault("ftol", relaxed.ftol)
+    with sessions(relaxed.engine):  # one LAMMPS instance per network the breaks leave
+        return _load(relaxed, threshold, step, max_strain, mode, until, progress, options)
+
+
+def _load(relaxed, threshold, step, max_strain, mode, until, progress, options) -> Failure:
+    """:func:`load_to_failure`'s increments and avalanche rounds (arguments checked)."""
     intact, law, engine = relaxed.network, relaxed.law, relaxed.engine
     network, nodes, springs = intact, np.arange(intact.n_nodes), np.arange(intact.n_edges)
     state = relaxed
@@ -332,29 +329,49 @@ def load_to_failure(
             detached.append(springs[gone])
             detached_nodes.append(nodes[np.setdiff1d(np.arange(network.n_nodes), kept_nodes)])
             network, nodes, springs = part, nodes[kept_nodes], springs[kept_springs]
-            state = relax(network, law, engine, positions=state.positions[kept_nodes],
-                          **step_options(options, f"increment-{n:04d}-round-{round_}"))
+            state = relax(
+                network,
+                law,
+                engine,
+                positions=state.positions[kept_nodes],
+                **step_options(options, f"increment-{n:04d}-round-{round_}"),
+            )
             relaxations += 1
-        rows["strain"].append(strain)
-        rows["peak"].append(peak)
+        _row(rows, strain, peak, state, network, component, area_factor(strain))
         if network is None:  # every spring broke: nothing is left, nothing is loaded
-            rows["stress"].append(np.zeros_like(peak))
-            rows["error"].append(0.0)
-            rows["energy"].append(0.0)
-            rows["n_springs"].append(0)
-            rows["spanning"].append(False)
             lost = strain if lost is None else lost
             break
-        rows["stress"].append(stress(state) * area_factor(strain))
-        rows["error"].append(stress_error(state, component) * area_factor(strain))
-        rows["energy"].append(state.energy)
-        rows["n_springs"].append(network.n_edges)
-        rows["spanning"].append(spans(network))
         if lost is None and not rows["spanning"][-1]:
             lost = strain
             if until == "rigidity":
                 break
 
+    return _failure(relaxed, mode, threshold, rows, broken, (detached, detached_nodes),
+                    lost, margin, relaxations, state)  # fmt: skip
+
+
+def _row(rows: dict, strain, peak, state, network, component, area_factor: float) -> None:
+    """Record one increment's row (zeros when no spring is left: ``network`` None)."""
+    rows["strain"].append(strain)
+    rows["peak"].append(peak)
+    if network is None:
+        rows["stress"].append(np.zeros_like(peak))
+        rows["error"].append(0.0)
+        rows["energy"].append(0.0)
+        rows["n_springs"].append(0)
+        rows["spanning"].append(False)
+        return
+    rows["stress"].append(stress(state) * area_factor)
+    rows["error"].append(stress_error(state, component) * area_factor)
+    rows["energy"].append(state.energy)
+    rows["n_springs"].append(network.n_edges)
+    rows["spanning"].append(spans(network))
+
+
+def _failure(relaxed, mode, threshold, rows, broken, gone, lost, margin, relaxations, state):
+    """The :class:`Failure` of the recorded rows and breaks."""
+    intact, law, engine = relaxed.network, relaxed.law, relaxed.engine
+    detached, detached_nodes = gone
     d = intact.dim
 
     def cat(parts, dtype):
