@@ -605,3 +605,20 @@ def test_bending_is_an_effect_only_with_a_stiffness_and_reaches_the_network():
     plain = run_realization(load_scene(scene_text(["modulus"], engine="name = 'reference'")),
                             None, 0)["shear_modulus"]["mu"]  # fmt: skip
     assert stiff > plain
+
+
+def test_a_realization_keeps_one_lammps_session_for_its_network(monkeypatch):
+    # relax, then the modulus's two shears, in one LAMMPS instance (read_data once)
+    from lmpnet.engines.lammps import session
+
+    opened = []
+    real_init = session.Session.__init__
+
+    def counting(self, *args, **kwargs):
+        opened.append(1)
+        real_init(self, *args, **kwargs)
+
+    monkeypatch.setattr(session.Session, "__init__", counting)
+    scene = load_scene(scene_text(("modulus",), network=SMALL.replace("'I'", "'II'")))
+    result = run_realization(scene, plan(scene), 0)
+    assert "shear_modulus" in result["stages_run"] and len(opened) == 1

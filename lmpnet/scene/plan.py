@@ -15,7 +15,7 @@ from typing import Any
 
 from lmpnet.checks import Check
 from lmpnet.errors import ConvergenceError
-from lmpnet.relaxation import relax
+from lmpnet.relaxation import relax, sessions
 from lmpnet.scene.core import Scene, build_network
 from lmpnet.scene.measures import MEASURES
 from lmpnet.scene.schema import LAMMPS_FIELDS
@@ -156,12 +156,14 @@ def run_realization(scene: Scene, plan: Plan | None, seed: int) -> dict[str, Any
     Check("integer", lo=0)("seed", seed)
     state: dict[str, Any] = {}
     out: dict[str, Any] = {"seed": seed, "stages_run": (), "timings": {}}
-    for stage in plan_.realization_stages:
-        t = time.perf_counter()
-        try:
-            out[stage] = _RUN[stage](scene, plan_, seed, state)
-        except ConvergenceError as error:
-            raise ConvergenceError(f"seed {seed}, stage {stage}: {error}", error.result) from error
-        out["timings"][stage] = time.perf_counter() - t
-        out["stages_run"] += (stage,)
+    with sessions(scene.engine.name):  # one LAMMPS instance for the realization's network
+        for stage in plan_.realization_stages:
+            t = time.perf_counter()
+            try:
+                out[stage] = _RUN[stage](scene, plan_, seed, state)
+            except ConvergenceError as error:
+                raise ConvergenceError(f"seed {seed}, stage {stage}: {error}",
+                                       error.result) from error  # fmt: skip
+            out["timings"][stage] = time.perf_counter() - t
+            out["stages_run"] += (stage,)
     return out
