@@ -53,6 +53,7 @@ from lmpnet.generate import reference_modulus
 from lmpnet.network import Network
 from lmpnet.relaxation import Relaxed, relax, sessions, step_options
 from lmpnet.rigidity import ModulusVerdict, classify_modulus
+from lmpnet.springs import over_length
 
 __all__ = [
     "AVERAGES",
@@ -95,14 +96,6 @@ def shear(relaxed: Relaxed, gamma: float, *, engine: str | None = None, **option
     return dataclasses.replace(result, gamma=relaxed.gamma + gamma)
 
 
-def _tension_over_length(state: Relaxed) -> np.ndarray:
-    l = state.bond_lengths
-    ratio = np.zeros_like(l)
-    np.divide(state.bond_forces, l, out=ratio, where=l > 0)
-    # A spring of length 0 carries no stress; its t/l (c2 + c4 l^2 for lt = 0) is finite.
-    return ratio
-
-
 def stress(state: Relaxed, average: str = "virial") -> np.ndarray:
     """``(2, 2)`` stress tensor of ``state`` (tension positive), see the module docstring.
 
@@ -113,7 +106,7 @@ def stress(state: Relaxed, average: str = "virial") -> np.ndarray:
     """
     norm = _normalization(state.network, state.bond_lengths, average)
     r = state.bond_vectors
-    sigma = np.einsum("b,bi,bj->ij", _tension_over_length(state), r, r)
+    sigma = np.einsum("b,bi,bj->ij", over_length(state.bond_forces, state.bond_lengths), r, r)
     bending = Bending.of(state.network)
     if bending is not None:
         sigma = sigma - bending.virial(state.positions)
@@ -323,8 +316,7 @@ def affine_modulus(
     r = network.bond_vectors(x)
     l = np.linalg.norm(r, axis=1)
     g = springs.tension_over_length(l)
-    xy2 = np.zeros_like(l)
-    np.divide((r[:, 0] * r[:, 1]) ** 2, l * l, out=xy2, where=l > 0)
+    xy2 = over_length((r[:, 0] * r[:, 1]) ** 2, l * l)
     total = np.sum(g * r[:, 1] ** 2 + (springs.bond_curvature(l) - g) * xy2)
     return float(total / _normalization(network, l, average))
 
@@ -350,8 +342,7 @@ def tension_modulus(modulus: ShearModulus, average: str | None = None) -> float:
     _springs_only(relaxed.network, "tension_modulus")
     dt = (plus.bond_forces - minus.bond_forces) / (2.0 * modulus.gamma)
     r, l = relaxed.bond_vectors, relaxed.bond_lengths
-    geometry = np.zeros_like(l)
-    np.divide(r[:, 0] * r[:, 1], l, out=geometry, where=l > 0)
+    geometry = over_length(r[:, 0] * r[:, 1], l)
     norm = _normalization(relaxed.network, l, average or modulus.average)
     return float(np.sum(dt * geometry) / norm)
 

@@ -51,6 +51,7 @@ __all__ = [
     "check_law",
     "force_floor",
     "interior_force",
+    "over_length",
     "spring_curvature",
     "spring_energy",
     "spring_tension",
@@ -91,6 +92,16 @@ def spring_curvature(l, c2, c4, lt):
     """Curvature ``d2e/dl2 = c2 + 3 c4 r^2``."""
     r = l - lt
     return c2 + 3.0 * c4 * r * r
+
+
+def over_length(values: np.ndarray, l: np.ndarray, at_zero=0.0) -> np.ndarray:
+    """``values / l`` where ``l > 0``, else ``at_zero`` (broadcast): how lmpnet divides a
+    spring's tension by its length (a spring of length 0 has no direction; ``at_zero`` is the
+    finite stand-in: ``c2`` in :meth:`Springs.tension_over_length`, 0 in a stress sum, whose
+    term ``r r^T`` is 0 there anyway)."""
+    out = np.array(np.broadcast_to(at_zero, np.shape(l)), dtype=float)
+    np.divide(values, l, out=out, where=l > 0)
+    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -158,13 +169,19 @@ class Springs:
         return spring_curvature(l, self.c2, self.c4, self.lt)
 
     def tension_over_length(self, l: np.ndarray) -> np.ndarray:
-        """``t(l) / l``, exact and finite at ``l = 0`` where ``lt = 0``: ``c2 + c4 l^2``."""
-        zero_rest = self.lt == 0
+        """``(E,)`` ``t(l) / l``, lmpnet's one definition: ``c2 + c4 l^2`` where ``lt = 0``
+        (exact, and finite at ``l = 0``); elsewhere ``t / l`` (:func:`over_length`), with ``c2``
+        standing in at ``l = 0``, where a spring has no direction."""
         out = self.c2 + self.c4 * l * l
-        if not zero_rest.all():
-            t = self.bond_tension(l)
-            np.divide(t, l, out=out, where=~zero_rest)
+        rest = self.lt != 0
+        if rest.any():
+            out[rest] = over_length(self.bond_tension(l)[rest], l[rest], self.c2[rest])
         return out
+
+    def largest_curvature(self, l: np.ndarray) -> np.ndarray:
+        """``(E,)`` ``kappa_b = max(|e''(l)|, |t / l|)``: the largest eigenvalue of a spring's
+        Hessian block (along the spring ``e''``, across it ``t / l``)."""
+        return np.maximum(np.abs(self.bond_curvature(l)), np.abs(self.tension_over_length(l)))
 
     # -- the whole network, as a function of node positions x (N, 2) ------------------------
 
@@ -257,10 +274,7 @@ class Springs:
         it in the rows of both its nodes. Angles add their absolute row sums
         (:meth:`lmpnet.bending.Bending.row_bound`), dof by dof.
         """
-        l = np.linalg.norm(self.bond_vectors(x), axis=1)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t_over_l = np.where(l > 0, self.bond_tension(l) / np.where(l > 0, l, 1.0), self.c2)
-        kappa = np.maximum(np.abs(self.bond_curvature(l)), np.abs(t_over_l))
+        kappa = self.largest_curvature(np.linalg.norm(self.bond_vectors(x), axis=1))
         row = np.zeros(self.n_nodes)
         np.add.at(row, self.edges[:, 0], kappa)
         np.add.at(row, self.edges[:, 1], kappa)
@@ -386,11 +400,9 @@ def force_floor(springs: Springs, network: Network, positions: np.ndarray) -> fl
     x = np.asarray(positions, dtype=float)
     d = springs.bond_vectors(x)
     l = np.linalg.norm(d, axis=1)
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+    with np.errstate(over="ignore"):
         t = springs.bond_tension(l)
-        # t / l; for lt = 0 it is c2 + c4 l^2, finite also at l = 0.
-        t_over_l = np.where(l > 0, t / np.where(l > 0, l, 1.0), springs.c2 + springs.c4 * l * l)
-        kappa = np.maximum(np.abs(springs.bond_curvature(l)), np.abs(t_over_l))
+        kappa = springs.largest_curvature(l)
         reach = np.abs(x).max(axis=1)
         i, j = network.edges[:, 0], network.edges[:, 1]
         term = (np.abs(t) + kappa * np.maximum(reach[i], reach[j])) ** 2

@@ -213,8 +213,8 @@ MUTATIONS = (
     Mutation(
         "stress: t * l instead of t / l",
         SHEAR,
-        "np.divide(state.bond_forces, l, out=ratio, where=l > 0)",
-        "np.multiply(state.bond_forces, l, out=ratio, where=l > 0)",
+        'over_length(state.bond_forces, state.bond_lengths), r, r)',
+        'state.bond_forces * state.bond_lengths, r, r)',
         _t(f"{LATTICE}[reference]"),
     ),
     Mutation(
