@@ -19,12 +19,12 @@ import numpy as np
 import scipy.sparse as sp
 
 from lmpnet.errors import ConvergenceError
-from lmpnet.generate import reference_modulus
 from lmpnet.maxwell import active_edges, at_positions, free_dofs, rigidity_matrix
 from lmpnet.network import Network
 from lmpnet.pebble import check_countable
 from lmpnet.relaxation import sheared_positions
 from lmpnet.springs import Springs
+from lmpnet.units import reference_modulus
 
 __all__ = ["LinearModulus", "linear_modulus", "strain_limit"]
 

@@ -49,11 +49,11 @@ import numpy as np
 
 from lmpnet.bending import Bending
 from lmpnet.errors import ParameterError
-from lmpnet.generate import reference_modulus
 from lmpnet.network import Network
 from lmpnet.relaxation import Relaxed, relax, sessions, step_options
 from lmpnet.rigidity import ModulusVerdict, classify_modulus
 from lmpnet.springs import over_length
+from lmpnet.units import reference_modulus
 
 __all__ = [
     "AVERAGES",
@@ -164,7 +164,7 @@ class ShearModulus:
     Attributes:
         mu: ``d sigma_xy / d gamma`` (force per length, 2D).
         mu0: ``sqrt(3) k / 4`` with ``k`` the network's mean spring constant (3D: ``k / sqrt(2)``,
-            :func:`lmpnet.generate.reference_modulus`).
+            :func:`lmpnet.units.reference_modulus`).
         gamma: the strain step ``g`` of the central difference.
         average: the stress definition (``"virial"`` or ``"length_weighted"``).
         stress_plus, stress_minus: ``(2, 2)`` stresses at ``+g`` and ``-g``.

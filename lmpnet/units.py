@@ -15,7 +15,9 @@ attributes ``units_of`` and ``description_of`` (``{name: ...}``).
 
 from __future__ import annotations
 
-__all__ = ["LENGTH", "STRESS", "describe"]
+import numpy as np
+
+__all__ = ["LATTICE_MODULUS", "LENGTH", "STRESS", "describe", "reference_modulus"]
 
 LENGTH = "l_tri"
 FORCE = "k l_tri"
@@ -24,6 +26,18 @@ STRESS = "k (2D); k / l_tri (3D)"
 AREA = "l_tri^2 (2D); l_tri^3, a volume (3D)"
 ONE = "1"
 TEXT = "text"
+
+LATTICE_MODULUS = {2: np.sqrt(3.0) / 4.0, 3: 1.0 / np.sqrt(2.0)}
+"""Shear modulus ``mu0 / k`` of the regular lattice (triangular in 2D, fcc in 3D, unit spacing)
+of springs stress-free at their initial length: ``(1/V) sum_b k n_x^2 r_y^2`` per node, 3/8 over
+``sqrt(3)/2`` (2D) and 1/2 over ``1/sqrt(2)`` (3D, cube axes along x, y, z). Moduli are reported
+over it (``mu / mu0``), as the paper does."""
+
+
+def reference_modulus(network) -> float:
+    """``mu0``: :data:`LATTICE_MODULUS` of ``network.dim`` times the mean of ``network.k``."""
+    return float(LATTICE_MODULUS[network.dim] * np.mean(network.k))
+
 
 _STRESS_TENSOR = "stress tensor sigma (d, d), virial, tension positive"
 

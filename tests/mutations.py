@@ -247,7 +247,7 @@ MUTATIONS = (
     ),
     Mutation(
         "mu0 = sqrt(3) k / 2 (not / 4)",
-        LATTICES,
+        "lmpnet/units.py",
         "LATTICE_MODULUS = {2: np.sqrt(3.0) / 4.0,",
         "LATTICE_MODULUS = {2: np.sqrt(3.0) / 2.0,",
         _t(f"{LATTICE}[reference]"),

@@ -18,12 +18,10 @@ from lmpnet.errors import ParameterError
 from lmpnet.generate import field, space
 from lmpnet.generate.plane import (
     CLASSES,
-    LATTICE_MODULUS,
     ROW_HEIGHT,
     length_disorder,
     nearest_neighbour,
     periodic_triangular_lattice,
-    reference_modulus,
     stiffness_disorder,
     topological_disorder,
     triangular_lattice,
@@ -40,6 +38,7 @@ from lmpnet.generate.steps import (
     switch_stiffness,
 )
 from lmpnet.network import Network
+from lmpnet.units import LATTICE_MODULUS, reference_modulus
 
 __all__ = [
     "BOUNDARY_AT",

@@ -47,28 +47,15 @@ from lmpnet.network import Network
 
 __all__ = [
     "CLASSES",
-    "LATTICE_MODULUS",
     "length_disorder",
     "nearest_neighbour",
     "periodic_triangular_lattice",
-    "reference_modulus",
     "stiffness_disorder",
     "topological_disorder",
     "triangular_lattice",
 ]
 
 ROW_HEIGHT = np.sqrt(3.0) / 2.0
-
-
-LATTICE_MODULUS = {2: np.sqrt(3.0) / 4.0, 3: 1.0 / np.sqrt(2.0)}
-"""Shear modulus ``mu0 / k`` of the regular lattice (triangular in 2D, fcc in 3D, unit spacing)
-of springs stress-free at their initial length: ``(1/V) sum_b k n_x^2 r_y^2`` per node, 3/8 over
-``sqrt(3)/2`` (2D) and 1/2 over ``1/sqrt(2)`` (3D, cube axes along x, y, z)."""
-
-
-def reference_modulus(network: Network) -> float:
-    """``mu0``: :data:`LATTICE_MODULUS` of the network's dimension times its mean ``k``."""
-    return float(LATTICE_MODULUS[network.dim] * np.mean(network.k))
 
 
 def periodic_triangular_lattice(nx: int, ny: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
