@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 
 from lmpnet.engines.lammps.session import scope
+from lmpnet.engines.result import EngineResult
 from lmpnet.errors import ConvergenceError, ParameterError
 from lmpnet.geometry import sheared_positions, sheared_tilt
 from lmpnet.network import Network
@@ -286,11 +287,11 @@ def relax(
         from lmpnet.engines.reference import relax as run
     t0 = time.perf_counter()
     out = run(network, springs, x0, ftol=ftol, **options)
-    out["timings"] = {**out.get("timings", {}), "total": time.perf_counter() - t0, **start_seconds}
-    out["options"] = {**out.get("options", {}), "relax_start": start}
+    out.timings = {**out.timings, "total": time.perf_counter() - t0, **start_seconds}
+    out.options = {**out.options, "relax_start": start}
     if note:
-        out["options"]["ftol_requested"] = asked
-        out["stop_reason"] = f"{out.get('stop_reason', '')}; {note}"
+        out.options["ftol_requested"] = asked
+        out.stop_reason = f"{out.stop_reason}; {note}"
     result = _relaxed(network, law, engine, springs, out, judged, gamma)
     if not result.converged:
         message = f"relaxation did not converge: {result.summary()}" + _diagnosis(result)
@@ -351,34 +352,35 @@ def _tolerance(springs: Springs, network: Network, x0: np.ndarray, ftol: float) 
     return floor, floor, f"ftol {ftol:.3g} raised to the round-off floor {floor:.3g}"
 
 
-def _relaxed(network, law, engine, springs, out: dict, ftol: float, gamma: float) -> Relaxed:
-    """The :class:`Relaxed` of an engine's dict (residual and tensions from springs.py where
+def _relaxed(network, law, engine, springs, out: EngineResult, ftol, gamma) -> Relaxed:
+    """The :class:`Relaxed` of an engine's result (residual and tensions from springs.py where
     the engine did not give them)."""
-    springs = out.get("simulated") or springs
-    x = out.pop("positions")
+    springs = out.simulated or springs
+    x = out.positions
     bad = ~np.isfinite(x).all(axis=1)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
         raise ConvergenceError(
             f"{engine} returned non-finite positions (node {i}: {x[i].tolist()}); "
-            f"stop reason: {out.get('stop_reason')}"
+            f"stop reason: {out.stop_reason}"
         )
-    norms = out.pop("residuals", None)  # (residual, force_norm) at x, if the engine has them
+    norms = out.residuals  # (residual, force_norm) at x, if the engine has them
     residual, force_norm = norms if norms is not None else interior_force(springs, network, x)[1:]
-    if not (np.isfinite(force_norm) and np.isfinite(out["energy"])):
+    if not (np.isfinite(force_norm) and np.isfinite(out.energy)):
         raise ConvergenceError(
-            f"{engine} returned positions where the energy ({out['energy']!r}) or the force "
-            f"norm ({force_norm!r}) is not finite; stop reason: {out.get('stop_reason')}"
+            f"{engine} returned positions where the energy ({out.energy!r}) or the force "
+            f"norm ({force_norm!r}) is not finite; stop reason: {out.stop_reason}"
         )
     d = springs.bond_vectors(x)
     lengths = np.linalg.norm(d, axis=1)
-    bond_forces = out.pop("bond_forces", None)
-    if bond_forces is None:
-        bond_forces = springs.bond_tension(lengths)
+    bond_forces = springs.bond_tension(lengths) if out.bond_forces is None else out.bond_forces
     return Relaxed(
         network=network, law=law, engine=engine, positions=x, bond_vectors=d,
         bond_lengths=lengths, bond_forces=bond_forces, converged=bool(force_norm <= ftol),
-        residual=residual, force_norm=force_norm, ftol=ftol, gamma=float(gamma), **out,
+        residual=residual, force_norm=force_norm, ftol=ftol, gamma=float(gamma),
+        energy=out.energy, iterations=out.iterations, evaluations=out.evaluations,
+        stop_reason=out.stop_reason, timings=out.timings, options=out.options, log=out.log,
+        extras=out.extras, simulated=out.simulated,
     )  # fmt: skip
 
 

@@ -49,6 +49,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
+from lmpnet.engines.result import EngineResult
 from lmpnet.errors import ParameterError
 from lmpnet.network import Network
 from lmpnet.springs import Springs
@@ -266,13 +267,8 @@ def relax(
     return _out(springs, x, iterations, evals + n, stop, seconds, options)
 
 
-def _out(springs, x, iterations, evaluations, stop, seconds, options) -> dict:
-    return {
-        "positions": x,
-        "energy": springs.energy(x),
-        "iterations": int(iterations),
-        "evaluations": int(evaluations),
-        "stop_reason": stop,
-        "timings": dict(seconds),
-        "options": options,
-    }
+def _out(springs, x, iterations, evaluations, stop, seconds, options) -> EngineResult:
+    return EngineResult(
+        positions=x, energy=springs.energy(x), iterations=int(iterations),
+        evaluations=int(evaluations), stop_reason=stop, timings=dict(seconds), options=options,
+    )  # fmt: skip

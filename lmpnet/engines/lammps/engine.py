@@ -80,6 +80,7 @@ from lmpnet.engines.lammps.options import (
 )
 from lmpnet.engines.lammps.output import read_atoms, read_bonds, read_minimize_stats
 from lmpnet.engines.lammps.relax_deck import LOG_FILE, write_relax_deck
+from lmpnet.engines.result import EngineResult
 from lmpnet.errors import LammpsError
 from lmpnet.network import Network
 from lmpnet.springs import Springs, force_floor, interior_force
@@ -411,8 +412,10 @@ def _after(attempts, opts, used, best, judged, network, previous, line) -> tuple
     return style, line, why, ""
 
 
-def _result(network, opts, best, attempts, logs, note, ftol, timings, used, workdir) -> dict:
-    """The engine dict of the best attempt (the residual's smallest), with every attempt."""
+def _result(
+    network, opts, best, attempts, logs, note, ftol, timings, used, workdir
+) -> EngineResult:
+    """The engine's result: the best attempt (the residual's smallest), with every attempt."""
     written, thermo, bonds = best["written"], best["thermo"], best["bonds"]
     types = written["types"]
     options = asdict(opts) | {"bond_style": written["style"], "n_bond_types": types.n_types}
@@ -422,25 +425,25 @@ def _result(network, opts, best, attempts, logs, note, ftol, timings, used, work
         options["table_max"] = written["table_max"]
         options["table_energy_error_bound"] = float(written["table_error"].sum())
     options["attempts"] = attempts
-    return {
-        "simulated": types.springs(network) if types.max_relative_error > 0 else None,
-        "positions": best["atoms"]["positions"],
-        "energy": thermo["PotEng"],
+    return EngineResult(
+        simulated=types.springs(network) if types.max_relative_error > 0 else None,
+        positions=best["atoms"]["positions"],
+        energy=thermo["PotEng"],
         # Without per-bond output, relaxation.relax takes the tensions from springs.py.
-        "bond_forces": None if bonds is None else bonds["tensions"],
-        "extras": {"lammps": _lammps_extras(thermo)}
+        bond_forces=None if bonds is None else bonds["tensions"],
+        extras={"lammps": _lammps_extras(thermo)}
         | ({} if bonds is None else {"force_vectors": bonds["force_vectors"]}),
-        "residuals": (best["residual"], best["force_norm"]),  # springs.py's, at positions
-        "iterations": used["iterations"],
-        "evaluations": used["evaluations"],
-        "stop_reason": _stop_reason(attempts, note, options, best["force_norm"] <= ftol),
-        "timings": timings,
-        "options": options,
-        "log": logs[0] if len(logs) == 1 else "\n".join(
+        residuals=(best["residual"], best["force_norm"]),  # springs.py's, at positions
+        iterations=used["iterations"],
+        evaluations=used["evaluations"],
+        stop_reason=_stop_reason(attempts, note, options, best["force_norm"] <= ftol),
+        timings=timings,
+        options=options,
+        log=logs[0] if len(logs) == 1 else "\n".join(
             f"# ===== lmpnet attempt {a['attempt']}: {a['min_style']} ({a['why']}) =====\n{text}"
             for a, text in zip(attempts, logs, strict=True)
         ),
-    }  # fmt: skip
+    )  # fmt: skip
 
 
 def _record(n, opts, why, iterations, evaluations, stop, force_norm, folder=None) -> dict:
