@@ -49,6 +49,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
+from lmpnet.checks import check_number
 from lmpnet.engines.result import EngineResult
 from lmpnet.errors import ParameterError
 from lmpnet.network import Network
@@ -209,7 +210,7 @@ def relax(
     ftol: float,
     max_iterations: int = 100,
     **unknown,
-) -> dict:
+) -> EngineResult:
     """Relax the interior nodes to the energy minimum, the boundary held at ``start``.
 
     Args:
@@ -222,7 +223,7 @@ def relax(
         **unknown: any other option is an error.
 
     Returns:
-        A dict with ``positions`` ``(N, 2)``, ``energy`` (``springs.energy`` there),
+        An :class:`~lmpnet.engines.EngineResult`: ``positions`` ``(N, 2)``, ``energy`` (``springs.energy`` there),
         ``iterations`` (Newton steps; 1 for the exact solve), ``evaluations`` (every energy,
         force or Hessian evaluation, or the Laplacian assembly, counts one), ``stop_reason``,
         ``timings`` (seconds per stage: ``assemble``, ``factor``, ``solve``, ``line_search``)
@@ -236,10 +237,7 @@ def relax(
             f"unknown option(s) {', '.join(sorted(unknown))} for the reference engine; "
             f"allowed: ftol, {', '.join(OPTIONS)}"
         )
-    if isinstance(max_iterations, bool) or not isinstance(max_iterations, (int, np.integer)):
-        raise ParameterError(f"max_iterations = {max_iterations!r}; expected an integer")
-    if max_iterations < 0:
-        raise ParameterError(f"max_iterations = {max_iterations!r}; expected >= 0")
+    check_number("max_iterations", max_iterations, lo=0, integer=True)
     interior = np.asarray(network.interior)
     x = np.array(start, dtype=float)
     seconds: dict[str, float] = {}

@@ -269,13 +269,14 @@ def _next_style(attempts: list[dict], style: str, stop: str, progress: float) ->
     return None, "every recovery style was tried"
 
 
-def relax(network: Network, springs: Springs, start: np.ndarray, *, ftol: float, **options) -> dict:
+def relax(
+    network: Network, springs: Springs, start: np.ndarray, *, ftol: float, **options
+) -> EngineResult:
     """Relax with LAMMPS ``minimize``; the engine half of :func:`lmpnet.relax`.
 
     Options are the fields of :class:`LammpsOptions`. With ``recover=True`` an attempt that
     stops with the residual above ``ftol`` is followed by others (module docstring). Returns
-    the engine dict of :func:`lmpnet.relaxation.relax` (positions, energy, bond_forces,
-    iterations, ...), from the attempt with the smallest residual; ``options["attempts"]``
+    the :class:`~lmpnet.engines.EngineResult` of the attempt with the smallest residual; ``options["attempts"]``
     lists every attempt. Without a ``workdir`` (and for a network held at its boundary) every
     attempt runs in the network's :class:`~lmpnet.engines.lammps.session.Session` (the one of
     the current :func:`~lmpnet.engines.lammps.session.scope`, or one of its own).
