@@ -223,8 +223,8 @@ def relax(
         **unknown: any other option is an error.
 
     Returns:
-        An :class:`~lmpnet.engines.EngineResult`: ``positions`` ``(N, 2)``, ``energy`` (``springs.energy`` there),
-        ``iterations`` (Newton steps; 1 for the exact solve), ``evaluations`` (every energy,
+        An :class:`~lmpnet.engines.EngineResult`: ``positions`` ``(N, 2)``, ``energy``
+        (``springs.energy`` there), ``iterations`` (Newton steps; 1 for the exact solve), ``evaluations`` (every energy,
         force or Hessian evaluation, or the Laplacian assembly, counts one), ``stop_reason``,
         ``timings`` (seconds per stage: ``assemble``, ``factor``, ``solve``, ``line_search``)
         and ``options`` (``method``, ``start``, ``ftol``, ``max_iterations``).
