@@ -224,10 +224,11 @@ def relax(
 
     Returns:
         An :class:`~lmpnet.engines.EngineResult`: ``positions`` ``(N, 2)``, ``energy``
-        (``springs.energy`` there), ``iterations`` (Newton steps; 1 for the exact solve), ``evaluations`` (every energy,
-        force or Hessian evaluation, or the Laplacian assembly, counts one), ``stop_reason``,
-        ``timings`` (seconds per stage: ``assemble``, ``factor``, ``solve``, ``line_search``)
-        and ``options`` (``method``, ``start``, ``ftol``, ``max_iterations``).
+        (``springs.energy`` there), ``iterations`` (Newton steps; 1 for the exact solve),
+        ``evaluations`` (every energy, force or Hessian evaluation, or the Laplacian assembly,
+        counts one), ``stop_reason``, ``timings`` (seconds per stage: ``assemble``, ``factor``,
+        ``solve``, ``line_search``) and ``options`` (``method``, ``start``, ``ftol``,
+        ``max_iterations``).
 
     Raises:
         ParameterError: for an unknown option or a bad ``max_iterations``.

@@ -274,12 +274,13 @@ def relax(
 ) -> EngineResult:
     """Relax with LAMMPS ``minimize``; the engine half of :func:`lmpnet.relax`.
 
-    Options are the fields of :class:`LammpsOptions`. With ``recover=True`` an attempt that
-    stops with the residual above ``ftol`` is followed by others (module docstring). Returns
-    the :class:`~lmpnet.engines.EngineResult` of the attempt with the smallest residual;
-    ``options["attempts"]`` lists every attempt. Without a ``workdir`` (and for a network held at its boundary) every
-    attempt runs in the network's :class:`~lmpnet.engines.lammps.session.Session` (the one of
-    the current :func:`~lmpnet.engines.lammps.session.scope`, or one of its own).
+    Options are the fields of :class:`LammpsOptions`. With ``recover=True`` an attempt that stops
+    with the residual above ``ftol`` is followed by others (module docstring). Returns the
+    :class:`~lmpnet.engines.EngineResult` of the attempt with the smallest residual;
+    ``options["attempts"]`` lists every attempt. Without a ``workdir`` (and for a network held at
+    its boundary) every attempt runs in the network's
+    :class:`~lmpnet.engines.lammps.session.Session` (the one of the current
+    :func:`~lmpnet.engines.lammps.session.scope`, or one of its own).
     """
     opts = LammpsOptions.from_kwargs(options)
     if session.usable(network, opts):
