@@ -8,16 +8,16 @@ import pytest
 
 import lmpnet.ensemble
 import lmpnet.generate
-import lmpnet.pebble
-import lmpnet.rigidity
+import lmpnet.rigidity.report
+import lmpnet.rigidity.pebble
 import lmpnet.statistics
 import lmpnet.sweep
 
 MODULES = [
     lmpnet.ensemble,
     lmpnet.generate,
-    lmpnet.pebble,
-    lmpnet.rigidity,
+    lmpnet.rigidity.pebble,
+    lmpnet.rigidity.report,
     lmpnet.statistics,
     lmpnet.sweep,
 ]

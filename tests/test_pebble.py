@@ -15,7 +15,7 @@ import pytest
 import lmpnet
 from lmpnet import rigidity as rg
 from lmpnet.generate import length_disorder, topological_disorder
-from lmpnet.pebble import pebble_game
+from lmpnet.rigidity.pebble import pebble_game
 
 
 def framework(points, edges, held=None) -> lmpnet.Network:

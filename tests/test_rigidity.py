@@ -16,7 +16,7 @@ import pytest
 import lmpnet
 from lmpnet import rigidity as rg
 from lmpnet.generate import length_disorder, topological_disorder
-from lmpnet.pebble import pebble_game
+from lmpnet.rigidity.pebble import pebble_game
 from lmpnet.shear import shear_modulus
 from lmpnet.springs import Springs
 

@@ -1,37 +1,6 @@
-r"""Rigidity of a held network: Maxwell count, floppy modes, rigid clusters, the linear modulus.
-
-**Which networks can be floppy.** With zero rest length (lmpnet's default) every spring is under
-tension and the Hessian of the held network is the ``c2`` graph Laplacian ``L (x) I_2`` plus
-positive semi-definite terms (:meth:`lmpnet.springs.Springs.convexity`): positive definite
-whenever every piece touches the boundary, which :class:`~lmpnet.network.Network` guarantees.
-Such networks are never floppy: no zero modes, and their shear modulus is always positive
-(the tension alone gives ``mu = (1/A) sum_b c2 r_{y,b}^2`` for the harmonic law).
-
-Floppy modes and the central-force rigidity transition at mean degree ``z = 2d = 4``
-(Maxwell) concern networks whose springs are at rest in the initial state, ``rest_length = l0``
-(``network.replace(rest_length=network.l0)``, the *unstressed* networks; a lattice class is at
-rest only where it is held at its initial positions too: build it with
-``boundary_at="perturbed"``, since the default holds its ring at the lattice sites and so
-stresses it). At that state the Hessian is
-``R^T C R`` (:mod:`lmpnet.linear_response`), ``R`` the rigidity matrix (:mod:`lmpnet.maxwell`).
-
-What this module offers, from the modules of each concept:
-
-- :func:`maxwell_count`, :func:`rigidity_matrix`, :func:`floppy_modes` (:mod:`lmpnet.maxwell`):
-  dofs against constraints; ``dim null(R_I)`` from a dense SVD (exact up to a stated rank
-  tolerance; up to a few thousand dofs).
-- :func:`lmpnet.pebble.pebble_game` (:mod:`lmpnet.pebble`): the 2D pebble game (Jacobs &
-  Thorpe 1995, Jacobs & Hendrickson 1997), combinatorial, exact for generic positions, any size:
-  floppy modes, states of self-stress and the rigid-cluster decomposition (a label per edge),
-  with the held boundary as one rigid ground.
-- :func:`linear_modulus`, :func:`strain_limit` (:mod:`lmpnet.linear_response`): the linear
-  shear modulus of the unstressed network, a sparse least squares problem, and the strain up to
-  which it holds.
-- defined here: :func:`rigidity`, all of the above as one :class:`Rigidity` report, and
-  :func:`classify_modulus`, the floppy / rigid verdict on a measured modulus.
-
-Their run times on the paper's networks: docs/api/analysis.md.
-"""
+"""The rigidity report of a held network (:func:`rigidity`: the Maxwell count, the floppy
+modes, the pebble game's rigid clusters and the linear modulus as one :class:`Rigidity`) and
+the floppy / rigid verdict on a measured modulus (:func:`classify_modulus`)."""
 
 from __future__ import annotations
 
@@ -39,8 +8,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lmpnet.linear_response import LinearModulus, linear_modulus, strain_limit
-from lmpnet.maxwell import (
+from lmpnet.network import Network
+from lmpnet.rigidity.linear_response import LinearModulus, linear_modulus, strain_limit
+from lmpnet.rigidity.maxwell import (
     DENSE_MAX_DOFS,
     MaxwellCount,
     NullSpace,
@@ -49,8 +19,7 @@ from lmpnet.maxwell import (
     maxwell_count,
     rigidity_matrix,
 )
-from lmpnet.network import Network
-from lmpnet.pebble import PebbleGame, beyond_the_count, check_countable, pebble_game
+from lmpnet.rigidity.pebble import PebbleGame, beyond_the_count, check_countable, pebble_game
 
 __all__ = [
     "DENSE_MAX_DOFS",

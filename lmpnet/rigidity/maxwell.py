@@ -10,7 +10,7 @@ the edges with a free node) decides everything. A floppy mode is ``u_I != 0`` wi
 - :func:`maxwell_count`: dofs ``2 M`` against constraints; ``max(0, dofs - constraints)`` is a
   lower bound on the floppy modes.
 - :func:`floppy_modes`: ``dim null(R_I)`` from a dense SVD (exact up to a stated rank
-  tolerance; up to :data:`DENSE_MAX_DOFS` dofs). Beyond, :func:`lmpnet.pebble.pebble_game`
+  tolerance; up to :data:`DENSE_MAX_DOFS` dofs). Beyond, :func:`lmpnet.rigidity.pebble.pebble_game`
   counts them exactly for generic positions.
 """
 
@@ -24,7 +24,7 @@ import scipy.sparse as sp
 
 from lmpnet.errors import ParameterError
 from lmpnet.network import Network
-from lmpnet.pebble import check_countable
+from lmpnet.rigidity.pebble import check_countable
 
 __all__ = [
     "DENSE_MAX_DOFS",

@@ -5,8 +5,8 @@ At rest (``rest_length = l0``, every spring at its rest length) the Hessian of e
 .. math:: H = R^T C R, \qquad C = \mathrm{diag}(c_2)
 
 (the quartic term and the tension term vanish at ``r = 0``), with ``R`` the rigidity matrix
-(:func:`lmpnet.maxwell.rigidity_matrix`). :func:`linear_modulus` solves the shear of the held
-boundary as a sparse least-squares problem; :func:`strain_limit` says how far the response
+(:func:`~lmpnet.rigidity.maxwell.rigidity_matrix`). :func:`linear_modulus` solves the shear of the
+held boundary as a sparse least-squares problem; :func:`strain_limit` says how far the response
 stays linear.
 """
 
@@ -19,10 +19,10 @@ import numpy as np
 import scipy.sparse as sp
 
 from lmpnet.errors import ConvergenceError
-from lmpnet.maxwell import active_edges, at_positions, free_dofs, rigidity_matrix
+from lmpnet.geometry import sheared_positions
 from lmpnet.network import Network
-from lmpnet.pebble import check_countable
-from lmpnet.relaxation import sheared_positions
+from lmpnet.rigidity.maxwell import active_edges, at_positions, free_dofs, rigidity_matrix
+from lmpnet.rigidity.pebble import check_countable
 from lmpnet.springs import Springs
 from lmpnet.units import reference_modulus
 
