@@ -8,8 +8,8 @@ import pytest
 
 import lmpnet.ensemble
 import lmpnet.generate
-import lmpnet.rigidity.report
 import lmpnet.rigidity.pebble
+import lmpnet.rigidity.report
 import lmpnet.statistics
 import lmpnet.sweep
 
