@@ -22,6 +22,7 @@ from lmpnet.engines.lammps.datafile import (
     read_data,
     write_data,
 )
+from lmpnet.errors import ParameterError
 from lmpnet.springs import Springs
 
 # (law, LAMMPS bond style): the exact style of each law, and the table style (no coefficients).
@@ -241,3 +242,15 @@ def test_a_network_without_angles_writes_no_angle_text(networks, tmp_path):
     _roundtrip(tmp_path, net, "harmonic", "harmonic")
     data = (tmp_path / "network.data").read_text()
     assert "ngle" not in data and "Atoms # bond" in data
+
+
+def test_tables_past_the_type_limit_are_refused_before_any_file():
+    from lmpnet.engines.lammps.tables import MAX_TABLE_TYPES, check_table_types
+
+    network = lmpnet.make_network("I", seed=0, nx=20, ny=20)
+    k = 1.0 + np.arange(network.n_edges) / network.n_edges  # every spring its own stiffness
+    springs = Springs.of(network.replace(k=k), "quartic")
+    with pytest.raises(ParameterError, match=rf"gives {network.n_edges} bond types on seed 0 "
+                       rf"\(more than {MAX_TABLE_TYPES}"):  # fmt: skip
+        check_table_types(springs, None, " on seed 0")
+    check_table_types(springs, MAX_TABLE_TYPES, " on seed 0")  # binned: allowed

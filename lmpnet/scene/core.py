@@ -20,8 +20,7 @@ import numpy as np
 
 from lmpnet.budget import check_memory, network_size
 from lmpnet.checks import quoted, toml_value
-from lmpnet.engines.lammps.datafile import bond_types
-from lmpnet.engines.lammps.tables import MAX_TABLE_TYPES
+from lmpnet.engines.lammps.tables import MAX_TABLE_TYPES, check_table_types
 from lmpnet.errors import ParameterError
 from lmpnet.generate import make_network
 from lmpnet.network import Network
@@ -285,13 +284,8 @@ def _check_together(scene: Scene) -> None:
     network = build_network(scene, scene.network.seed)
     opts = scene.engine.lammps
     if opts is not None and opts.style_for(scene.law.name) == "table":
-        types = bond_types(Springs.of(network, scene.law.name), "table", opts.stiffness_bins)
-        if types.n_types > MAX_TABLE_TYPES:
-            raise ParameterError(
-                f"engine.bond_style = 'table' gives {types.n_types} bond types on seed "
-                f"{scene.network.seed} (more than {MAX_TABLE_TYPES} take minutes to read): set "
-                f"engine.stiffness_bins <= {MAX_TABLE_TYPES}, or use the exact bond style"
-            )
+        springs = Springs.of(network, scene.law.name)
+        check_table_types(springs, opts.stiffness_bins, f" on seed {scene.network.seed}")
 
 
 def build_network(scene: Scene, seed: int) -> Network:

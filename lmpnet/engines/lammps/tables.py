@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lmpnet.engines.lammps.datafile import BondTypes
+from lmpnet.engines.lammps.datafile import BondTypes, bond_types
 from lmpnet.errors import ParameterError
 from lmpnet.network import Network
 from lmpnet.springs import Springs, spring_curvature
@@ -34,6 +34,7 @@ from lmpnet.springs import Springs, spring_curvature
 __all__ = [
     "COLLAPSED",
     "MAX_TABLE_TYPES",
+    "check_table_types",
     "collapsing_edges",
     "energy_error_bound",
     "table_range",
@@ -46,6 +47,19 @@ MAX_TABLE_TYPES = 256
 
 COLLAPSED = 1e-9
 """A relaxed bond shorter than this (in l_tri) counts as collapsed onto length 0."""
+
+
+def check_table_types(springs: Springs, stiffness_bins: int | None, where: str = "") -> None:
+    """Refuse tabulated springs that would need more than :data:`MAX_TABLE_TYPES` bond types
+    (one table each; more take minutes to read), saying how to bin them; ``where`` names the
+    network in the message (e.g. ``" on seed 3"``)."""
+    types = bond_types(springs, "table", stiffness_bins)
+    if types.n_types > MAX_TABLE_TYPES:
+        raise ParameterError(
+            f"engine.bond_style = 'table' gives {types.n_types} bond types{where} (more than "
+            f"{MAX_TABLE_TYPES} take minutes to read): set engine.stiffness_bins <= "
+            f"{MAX_TABLE_TYPES}, or use the exact bond style"
+        )
 
 
 def collapsing_edges(network: Network, springs: Springs, start: np.ndarray) -> np.ndarray:
