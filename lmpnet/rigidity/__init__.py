@@ -33,34 +33,5 @@ The package, a module per concept:
 Their run times on the paper's networks: docs/api/analysis.md.
 """
 
-from lmpnet.rigidity.report import (
-    DENSE_MAX_DOFS,
-    LinearModulus,
-    MaxwellCount,
-    ModulusVerdict,
-    NullSpace,
-    Rigidity,
-    classify_modulus,
-    floppy_modes,
-    linear_modulus,
-    maxwell_count,
-    rigidity,
-    rigidity_matrix,
-    strain_limit,
-)
-
-__all__ = [
-    "DENSE_MAX_DOFS",
-    "LinearModulus",
-    "MaxwellCount",
-    "ModulusVerdict",
-    "NullSpace",
-    "Rigidity",
-    "classify_modulus",
-    "floppy_modes",
-    "linear_modulus",
-    "maxwell_count",
-    "rigidity",
-    "rigidity_matrix",
-    "strain_limit",
-]
+from lmpnet.rigidity.report import *  # noqa: F403 (the package's names are the report's)
+from lmpnet.rigidity.report import __all__  # noqa: F401
