@@ -1,9 +1,16 @@
-"""Boilerplate shared by the figure scripts: arguments, sizes, saving figures and verdicts.
+"""Boilerplate shared by the figure scripts: arguments, sizes, scenes, figures and verdicts.
 
 Every script takes ``--quick`` (2 realizations of smaller networks, for tests), ``--realizations``
-(default 10, the paper's ensemble), ``--out`` (default ``figures/`` at the repository root),
-``--processes`` (default: every local core) and ``--seed`` (the first seed; realization ``i`` has
-seed ``seed + i``). The physics lives in lmpnet; this file only wires scripts to it.
+(default: its bundled scene's, else 10, the paper's ensemble), ``--out`` (default ``figures/`` at
+the repository root), ``--processes`` (default: every local core) and ``--seed`` (the first seed;
+realization ``i`` has seed ``seed + i``). The physics lives in lmpnet; this file only wires
+scripts to it.
+
+A paper figure is defined once, by its bundled scene (``lmpnet/scenes/fig*.toml``): the figure
+script runs it with :func:`study`, which applies only the command-line options (sizes,
+realizations, seed) to each point of the scene and runs every realization through the scene's
+own realization function (:func:`lmpnet.scene.run_realization`), so the script's numbers are
+those ``lmpnet run <scene>`` computes for the same seeds.
 """
 
 from __future__ import annotations
@@ -12,9 +19,13 @@ import argparse
 import json
 import math
 import time
+from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import matplotlib
+import tomllib
 
 matplotlib.use("Agg")
 
@@ -22,8 +33,12 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from lmpnet.analysis import Ranking, rank, spread_problem
-from lmpnet.ensemble import relax_ensemble
+from lmpnet.ensemble import map_tasks, relax_ensemble
 from lmpnet.generate import make_network
+from lmpnet.network import Network
+from lmpnet.records import Realization, mapping_to_record, stage_network
+from lmpnet.relaxation import Relaxed
+from lmpnet.scene import Scene, load_scene, plan, run_realization
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -54,6 +69,7 @@ def parser(description: str) -> argparse.ArgumentParser:
 def parse(description: str, argv=None) -> argparse.Namespace:
     """Parse the arguments, create the output folder and start the clock."""
     args = parser(description).parse_args(argv)
+    args.realizations_given = args.realizations is not None
     if args.realizations is None:
         args.realizations = 2 if args.quick else 10
     if args.realizations < 1:
@@ -82,6 +98,111 @@ def ensemble(args: argparse.Namespace, kind: str, law: str = "harmonic", seeds=N
         kind, args.seeds if seeds is None else seeds, law=law, engine="lammps",
         processes=args.processes, progress=True, **params(args, kind, **overrides),
     )  # fmt: skip
+
+
+# -- a figure's study: its bundled scene, run -----------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Point:
+    """One point of a bundled scene, run: its scene (the script's options applied), its swept
+    setting and one :func:`lmpnet.scene.run_realization` dict per seed.
+
+    Attributes:
+        scene: the point's scene (no sweep), as run.
+        setting: ``{dotted key: value}`` of the keys swept at this point (``{}``: no sweep).
+        results: ``run_realization(scene, plan(scene), seed)`` for each seed, in seed order.
+    """
+
+    scene: Scene
+    setting: Mapping[str, Any]
+    results: tuple[dict[str, Any], ...]
+
+    @property
+    def kind(self) -> str:
+        return self.scene.network.kind
+
+    @property
+    def law(self) -> str:
+        return self.scene.law.name
+
+    def networks(self) -> list[Network]:
+        """Each realization's network (its ``generate`` stage)."""
+        return [stage_network(r["generate"]) for r in self.results]
+
+    def relaxed(self) -> list[Relaxed]:
+        """Each realization's relaxed state (``generate`` + ``relax``), as the store reads it."""
+        return [relaxed_state(r) for r in self.results]
+
+    def pooled(self, stage: str, which: str = "relaxed") -> np.ndarray:
+        """The sample ``result[stage][which]`` (``lengths``, ``stretches``, ``pores``:
+        ``relaxed`` or ``initial``) concatenated over the realizations."""
+        return np.concatenate([np.asarray(r[stage][which], dtype=float) for r in self.results])
+
+    def values(self, stage: str, name: str) -> np.ndarray:
+        """``(R,)`` the scalar ``result[stage][name]`` of each realization (e.g. the modulus
+        ``("shear_modulus", "ratio")``)."""
+        return np.array([r[stage][name] for r in self.results], dtype=float)
+
+
+def relaxed_state(result: Mapping[str, Any]) -> Relaxed:
+    """The :class:`Relaxed` of a ``run_realization`` dict: the network of its ``generate``
+    stage at the positions of its ``relax`` stage (the store's own reading of a realization,
+    :meth:`lmpnet.records.Realization.relaxed`)."""
+    arrays, attrs = mapping_to_record(result)
+    return Realization(f"seed {result['seed']}", "ok", arrays, attrs, {}).relaxed()
+
+
+_SCENES: dict[str, Scene] = {}
+
+
+def realize(text: str, seed: int) -> dict[str, Any]:
+    """One realization of the scene ``text``: ``run_realization(scene, plan(scene), seed)``
+    (module level: :func:`lmpnet.ensemble.map_tasks` workers import it by name)."""
+    if text not in _SCENES:
+        _SCENES[text] = load_scene(text)
+    scene = _SCENES[text]
+    return run_realization(scene, plan(scene), seed)
+
+
+def with_options(args: argparse.Namespace, scene: Scene) -> Scene:
+    """``scene`` (one point, no sweep) with the command-line options: ``network.seed``,
+    ``network.realizations`` and, with ``--quick``, the class's :data:`QUICK_SIZE`."""
+    data = tomllib.loads(scene.to_toml())
+    data["network"].update(seed=args.seed, realizations=args.realizations,
+                           **(QUICK_SIZE[scene.network.kind] if args.quick else {}))  # fmt: skip
+    return Scene.from_dict(data, name=scene.name)
+
+
+def study(args: argparse.Namespace, *names: str) -> dict[str, list[Point]]:
+    """Run the bundled scenes ``names``: every point, every seed, in worker processes.
+
+    Without ``--realizations`` (and ``--quick``) the ensemble is the first scene's
+    ``network.realizations``; ``args.realizations`` and ``args.seeds`` are set to what runs.
+    A realization two scenes share (the same point scene and seed) is computed once.
+
+    Returns:
+        ``{name: [Point, ...]}``, the points in the scene's order (one for a scene without
+        ``[sweep]``).
+    """
+    scenes = {name: load_scene(name) for name in names}
+    if not (args.realizations_given or args.quick):
+        args.realizations = scenes[names[0]].network.realizations
+        args.seeds = list(range(args.seed, args.seed + args.realizations))
+    points = {name: [(with_options(args, p.scene), dict(p.setting)) for p in scene.points]
+              if scene.is_sweep else [(with_options(args, scene), {})]
+              for name, scene in scenes.items()}  # fmt: skip
+    tasks = list(dict.fromkeys((s.to_toml(), seed) for name in names
+                               for s, _ in points[name] for seed in args.seeds))  # fmt: skip
+    done = dict(zip(tasks, map_tasks(realize, tasks, args.processes, desc=" + ".join(names)),
+                    strict=True))  # fmt: skip
+    return {name: [Point(s, setting, tuple(done[s.to_toml(), seed] for seed in args.seeds))
+                   for s, setting in points[name]] for name in names}  # fmt: skip
+
+
+def by_kind(points: list[Point]) -> dict[str, Point]:
+    """The points of a sweep over ``network.kind``, by class."""
+    return {point.kind: point for point in points}
 
 
 def save(fig, args: argparse.Namespace, name: str) -> Path:

@@ -1,11 +1,11 @@
 """Appendix table: edges, initial mean length, relaxed over initial mean length, mean degree.
 
-For each class (II at 100 % stiffness disorder, III at 25 % deleted bonds) the mean ± standard
-deviation over the realizations of: the number of edges; the initial mean bond length over
-``l_tri``; the relaxed over the initial mean length, ``mean(l1) / mean(l0)`` (a ratio of means,
-not the mean stretch); and the mean degree ``2 E / N`` over all nodes. Relaxed with the harmonic
-("linear") law and, in a second table, the quartic ("nonlinear") one, on LAMMPS. Printed and
-written to ``appendix_table.md``.
+The bundled scene ``table_statistics``: for each class (II at 100 % stiffness disorder, III at
+25 % deleted bonds) the mean ± standard deviation over the realizations of: the number of edges;
+the initial mean bond length over ``l_tri``; the relaxed over the initial mean length,
+``mean(l1) / mean(l0)`` (a ratio of means, not the mean stretch); and the mean degree ``2 E /
+N`` over all nodes. Relaxed with the harmonic ("linear") law and, in a second table, the quartic
+("nonlinear") one, on LAMMPS. Printed and written to ``appendix_table.md``.
 
     python examples/appendix_table.py [--quick] [--realizations N] [--out DIR]
 """
@@ -17,11 +17,13 @@ import _common
 from lmpnet.statistics import ensemble_statistics, statistics_table
 
 KINDS = ("I", "II", "III", "IV")
+SCENE = "table_statistics"
 TITLES = {"harmonic": "linear springs (harmonic)", "quartic": "nonlinear springs (quartic)"}
 
 
 def main(argv=None) -> None:
     args = _common.parse(__doc__.splitlines()[0], argv)
+    points = {(p.kind, p.law): p for p in _common.study(args, SCENE)[SCENE]}
     mode = "quick" if args.quick else "default"
     lines = [
         "# Appendix table: network statistics",
@@ -32,7 +34,7 @@ def main(argv=None) -> None:
         "2 E / N over all nodes, boundary included.",
     ]
     for law, title in TITLES.items():
-        rows = {_common.LABELS[k]: ensemble_statistics(_common.ensemble(args, k, law=law))
+        rows = {_common.LABELS[k]: ensemble_statistics(points[k, law].relaxed())
                 for k in KINDS}  # fmt: skip
         table = statistics_table(rows)
         lines += ["", f"## {title}", "", table]

@@ -1,9 +1,10 @@
 """Figure 1: the initial networks of the four classes.
 
-One realization per class (the first seed), drawn whole (top) and in a window of 12 x 12 l_tri
-at the centre (bottom). Held (boundary) nodes in black (class IV: the layer one l_tri deep); in
-class II the edges of stiffness ``k / l0`` (``D = 1``) are orange, at the default 100 % all of
-them. Initial networks need no relaxation: this figure does not run LAMMPS.
+The bundled scene ``fig1_degrees_class4`` (one realization per class, the first seed): each
+class's network drawn whole (top) and in a window of 12 x 12 l_tri at the centre (bottom). Held
+(boundary) nodes in black (class IV: the layer one l_tri deep); in class II the edges of
+stiffness ``k / l0`` (``D = 1``) are orange, at the default 100 % all of them. Initial networks
+need no relaxation: this figure does not run LAMMPS.
 
     python examples/fig1_initial_networks.py [--quick] [--out DIR]
 """
@@ -16,12 +17,15 @@ from matplotlib.colors import Normalize
 
 from lmpnet import plot
 
+SCENE = "fig1_degrees_class4"
+
 
 def main(argv=None) -> None:
     args = _common.parse(__doc__.splitlines()[0], argv)
+    points = _common.by_kind(_common.study(args, SCENE)[SCENE])
     fig, axes = plt.subplots(2, 4, figsize=(16, 8.6), layout="constrained")
     for column, kind in enumerate(("I", "II", "III", "IV")):
-        net = _common.network(args, kind)
+        net = points[kind].networks()[0]
         style = {}
         if net.stiffness_disorder.all():
             style = {"color": "tab:orange"}

@@ -1,11 +1,12 @@
 """Figure 4: QQ plots of the relaxed bond lengths as disorder grows.
 
-(a) Class II with a fraction p = 0, 25, 50, 75, 100 % of the bonds of stiffness ``k / l0``,
-against the normal law (p = 0 is class I). (b) Class III with 5, 10, 15, 20, 25 % of the bonds
-deleted, against the lognormal law. Each QQ: the pooled relaxed lengths (harmonic, LAMMPS) of
-the ensemble, sorted, against the quantiles of the law fitted by maximum likelihood; a perfect
-fit lies on ``y = x``. The figures of merit (QQ r, KS, Anderson-Darling against its 5 %
-critical value) and the full four-law ranking of each sample go to ``fig4_qq_lengths.md/.json``.
+The bundled scenes ``fig4a_qq_lengths_class2`` and ``fig4b_qq_lengths_class3``. (a) Class II
+with a fraction p = 0, 25, 50, 75, 100 % of the bonds of stiffness ``k / l0``, against the
+normal law (p = 0 is class I). (b) Class III with 5, 10, 15, 20, 25 % of the bonds deleted,
+against the lognormal law. Each QQ: the pooled relaxed lengths (harmonic, LAMMPS) of the
+ensemble, sorted, against the quantiles of the law fitted by maximum likelihood; a perfect fit
+lies on ``y = x``. The figures of merit (QQ r, KS, Anderson-Darling against its 5 % critical
+value) and the full four-law ranking of each sample go to ``fig4_qq_lengths.md/.json``.
 
     python examples/fig4_qq_lengths.py [--quick] [--realizations N] [--out DIR]
 """
@@ -16,18 +17,18 @@ import _common
 import matplotlib.pyplot as plt
 
 from lmpnet import plot
-from lmpnet.analysis import bond_lengths, goodness_of_fit, pooled
+from lmpnet.analysis import goodness_of_fit
 
-STIFFNESS = (0.0, 0.25, 0.5, 0.75, 1.0)
-DELETION = (0.05, 0.10, 0.15, 0.20, 0.25)
+SCENES = ("fig4a_qq_lengths_class2", "fig4b_qq_lengths_class3")
 
 
-def panel(ax, args, kind, name, fractions, law, rankings: dict) -> None:
+def panel(ax, points, name, law, rankings: dict) -> None:
+    """The QQ of each point of a sweep over ``network.<name>`` against ``law``."""
     palette = plt.get_cmap("viridis")([0.0, 0.25, 0.5, 0.72, 0.9])
     fits, labels, colours = [], [], []
-    for fraction, colour in zip(fractions, palette, strict=True):
-        runs = _common.ensemble(args, kind, **{name: fraction})
-        sample = pooled(bond_lengths, runs)
+    for point, colour in zip(points, palette, strict=True):
+        kind, fraction = point.kind, point.setting[f"network.{name}"]
+        sample = point.pooled("lengths")
         ranking = _common.rank_with_collapsed(rankings, f"{kind}, {name} = {fraction:.0%}", sample)
         if ranking is None:  # p = 0 is class I: the regular lattice, every length l_tri
             print(f"  {fraction:.0%}: not drawn, every relaxed length = {sample.mean():.12g}")
@@ -56,10 +57,11 @@ def main(argv=None) -> None:
         f"leave out collapsed bonds (l1 <= {_common.COLLAPSED:g} l_tri); the rankings are made "
         "with them and, where there are any, without them."
     ]
+    stiffness, deletion = _common.study(args, *SCENES).values()
     fig, (left, right) = plt.subplots(1, 2, figsize=(12, 6.4), layout="constrained")
-    panel(left, args, "II", "stiffness_fraction", STIFFNESS, "normal", rankings)
+    panel(left, stiffness, "stiffness_fraction", "normal", rankings)
     left.set_title("(a) class II, stiffness disorder p, against normal")
-    panel(right, args, "III", "delete_fraction", DELETION, "lognormal", rankings)
+    panel(right, deletion, "delete_fraction", "lognormal", rankings)
     right.set_title("(b) class III, deleted bonds, against lognormal")
     fig.suptitle(f"Relaxed bond lengths, {args.realizations} realizations pooled (LAMMPS)")
     _common.save(fig, args, "fig4_qq_lengths")

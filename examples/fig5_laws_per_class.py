@@ -1,11 +1,12 @@
 """Figure 5: the relaxed bond lengths of each class against the four laws, the best marked.
 
-For each class, the pooled relaxed lengths (harmonic, LAMMPS) against the normal, lognormal,
-exponential and uniform laws fitted by maximum likelihood: one QQ series per law, the best
-(smallest Anderson-Darling excess over its 5 % critical value) starred and drawn on top, every
-law's A², KS D and QQ r in the legend. Where bonds have collapsed to length ~0 (class IV, a
-few in class III) the panel shows the ranking of the other bonds and says how many were left
-out; ``fig5_laws_per_class.md/.json`` has the rankings with and without them.
+The bundled scene ``fig5_laws_class3``: for each class, the pooled relaxed lengths (harmonic,
+LAMMPS) against the normal, lognormal, exponential and uniform laws fitted by maximum
+likelihood: one QQ series per law, the best (smallest Anderson-Darling excess over its 5 %
+critical value) starred and drawn on top, every law's A², KS D and QQ r in the legend. Where
+bonds have collapsed to length ~0 (class IV, a few in class III) the panel shows the ranking of
+the other bonds and says how many were left out; ``fig5_laws_per_class.md/.json`` has the
+rankings with and without them.
 
     python examples/fig5_laws_per_class.py [--quick] [--realizations N] [--out DIR]
 """
@@ -17,17 +18,18 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from lmpnet import plot
-from lmpnet.analysis import bond_lengths, pooled
 
 KINDS = ("I", "II", "III", "IV")
+SCENE = "fig5_laws_class3"
 
 
 def main(argv=None) -> None:
     args = _common.parse(__doc__.splitlines()[0], argv)
     rankings: dict = {}
+    points = _common.by_kind(_common.study(args, SCENE)[SCENE])
     fig, axes = plt.subplots(2, 2, figsize=(13, 11), layout="constrained")
     for ax, kind in zip(axes.flat, KINDS, strict=True):
-        sample = pooled(bond_lengths, _common.ensemble(args, kind))
+        sample = points[kind].pooled("lengths")
         ranking = _common.rank_with_collapsed(rankings, _common.LABELS[kind], sample)
         if ranking is None:  # class I: the regular lattice, every length l_tri
             spread = float(np.abs(sample - 1.0).max())

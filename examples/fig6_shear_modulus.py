@@ -2,10 +2,11 @@
 
 ``mu / mu0`` (``mu0 = sqrt(3) k / 4``) from the central difference of the virial shear stress at
 ``gamma = +-1e-3`` (lmpnet.shear.shear_modulus, LAMMPS), ensemble mean and standard deviation
-over the realizations: class II with 100 % stiffness disorder for ``dl`` from 0 to 0.5, class
-III for deletion fractions from 0 to 25 %, and class IV marked on both panels; linear
-(harmonic) and nonlinear (quartic) springs. ``fig6_shear_modulus.md`` has the numbers, with the
-largest solver error bound of each point.
+over the realizations of the bundled scenes ``fig6_modulus_class2`` (class II with 100 %
+stiffness disorder for ``dl`` from 0 to 0.5) and ``fig6b_modulus_class3`` (class III for
+deletion fractions from 0 to 25 %), and class IV (in both scenes, computed once) marked on both
+panels; linear (harmonic) and nonlinear (quartic) springs. ``fig6_shear_modulus.md`` has the
+numbers, with the largest solver error bound of each point.
 
     python examples/fig6_shear_modulus.py [--quick] [--realizations N] [--out DIR]
 """
@@ -14,33 +15,41 @@ from __future__ import annotations
 
 import _common
 import matplotlib.pyplot as plt
+import numpy as np
 
 from lmpnet import plot
-from lmpnet.sweep import modulus_sweep
+from lmpnet.sweep import ModulusSweep
 
-DL = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5)
-DELETED = (0.0, 0.05, 0.1, 0.15, 0.2, 0.25)
+SCENES = ("fig6_modulus_class2", "fig6b_modulus_class3")
+SWEPT = {"II": "dl", "III": "delete_fraction", "IV": None}
 LAWS = {"harmonic": ("harmonic (linear)", "-", "o"), "quartic": ("quartic (nonlinear)", "--", "s")}
+
+
+def moduli(points: list, kind: str, law: str, seeds) -> ModulusSweep:
+    """The moduli of the points of class ``kind`` and ``law``, over the swept parameter."""
+    chosen = [p for p in points if p.kind == kind and p.law == law]
+    parameter = SWEPT[kind]
+    values = [p.setting[f"network.{parameter}"] if parameter else None for p in chosen]
+    mu, mu0, bound = (np.array([p.values("shear_modulus", name) for p in chosen])
+                      for name in ("mu", "mu0", "error_bound"))  # fmt: skip
+    return ModulusSweep(
+        kind=kind, parameter=parameter, law=law, engine=chosen[0].scene.engine.name,
+        values=np.array(values, dtype=object if parameter is None else float),
+        seeds=np.array(seeds), mu=mu, mu0=mu0, error_bound=bound, params={},
+    )  # fmt: skip
 
 
 def main(argv=None) -> None:
     args = _common.parse(__doc__.splitlines()[0], argv)
-    common = {"seeds": args.seeds, "processes": args.processes}
+    # Both scenes have the class IV points: the same scenes and seeds, run once, drawn once.
+    points = {
+        p.scene.to_toml(): p for scene in _common.study(args, *SCENES).values() for p in scene
+    }
+    points = list(points.values())
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.6), layout="constrained")
     tables = []
     for law, (name, line, marker) in LAWS.items():
-        sweeps = {
-            "II": modulus_sweep("II", "dl", DL, law=law, **common, **_common.params(args, "II")),
-            "III": modulus_sweep(
-                "III",
-                "delete_fraction",
-                DELETED,
-                law=law,
-                **common,
-                **_common.params(args, "III"),
-            ),
-            "IV": modulus_sweep("IV", law=law, **common, **_common.params(args, "IV")),
-        }
+        sweeps = {kind: moduli(points, kind, law, args.seeds) for kind in SWEPT}
         for ax, kind, scale in ((axes[0], "II", 1.0), (axes[1], "III", 100.0)):
             sweep = sweeps[kind]
             # Hollow markers under the error bars (std over the realizations), which stay visible.

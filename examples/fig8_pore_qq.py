@@ -1,11 +1,11 @@
 """Figure 8: relaxed pore areas of class II (100 %), III (25 %) and IV against the four laws.
 
-QQ of the pooled relaxed pore areas (over ``A0 = sqrt(3)/4 l_tri^2``; harmonic, LAMMPS) against
-the normal, lognormal, exponential and uniform laws fitted by maximum likelihood, the best
-(smallest Anderson-Darling excess) starred. Sliver pores (area <= 1e-6 A0, between collapsed
-nodes of class IV) are left out of the panels and ranked both ways in ``fig8_pore_qq.md/.json``,
-which also has class I (not drawn: its pores are those of a near-regular lattice). Axes are
-logarithmic for III and IV, whose pores span decades.
+The bundled scene ``fig8_pore_qq_class4``: QQ of the pooled relaxed pore areas (over ``A0 =
+sqrt(3)/4 l_tri^2``; harmonic, LAMMPS) against the normal, lognormal, exponential and uniform
+laws fitted by maximum likelihood, the best (smallest Anderson-Darling excess) starred. Sliver
+pores (area <= 1e-6 A0, between collapsed nodes of class IV) are left out of the panels and
+ranked both ways in ``fig8_pore_qq.md/.json``, which also has class I (not drawn: its pores are
+those of a near-regular lattice). Axes are logarithmic for III and IV, whose pores span decades.
 
     python examples/fig8_pore_qq.py [--quick] [--realizations N] [--out DIR]
 """
@@ -16,9 +16,9 @@ import _common
 import matplotlib.pyplot as plt
 
 from lmpnet import plot
-from lmpnet.analysis import pooled, pore_areas
 
 DRAWN = ("II", "III", "IV")
+SCENE = "fig8_pore_qq_class4"
 
 
 def main(argv=None) -> None:
@@ -26,8 +26,9 @@ def main(argv=None) -> None:
     rankings: dict = {}
     fig, axes = plt.subplots(1, 3, figsize=(17, 7.2), layout="constrained")
     panels = dict(zip(DRAWN, axes, strict=True))
+    points = _common.by_kind(_common.study(args, SCENE)[SCENE])
     for kind in ("I", *DRAWN):
-        sample = pooled(pore_areas, _common.ensemble(args, kind))
+        sample = points[kind].pooled("pores")
         ranking = _common.rank_with_collapsed(rankings, _common.LABELS[kind], sample)
         if kind in panels:
             collapsed = sample.size - ranking.n

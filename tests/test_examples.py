@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import importlib.resources
 import importlib.util
 import json
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
@@ -122,7 +124,7 @@ def test_own_network_lammps_reads_every_bond_lammps_made(tmp_path, monkeypatch):
     module = load("own_network_lammps", monkeypatch)
     module.main(["--quick", "--out", str(tmp_path), "--processes", "1"])
     text = (tmp_path / "own_network_lammps.md").read_text()
-    table = text[text.index("| seed |"):].split("\n\n")[0].splitlines()[2:]
+    table = text[text.index("| seed |") :].split("\n\n")[0].splitlines()[2:]
     rows = [line.split(" | ") for line in table]
     assert [row[0] for row in rows] == ["| 0", "| 1"]
     for row in rows:
@@ -130,3 +132,109 @@ def test_own_network_lammps_reads_every_bond_lammps_made(tmp_path, monkeypatch):
         nodes, edges = map(int, row[2].split(" / "))
         dropped = int(row[4].split()[0])
         assert atoms == 405 and nodes + dropped == atoms and 0 < edges <= bonds
+
+
+# -- every paper figure is defined once: by its bundled scene, which the script runs -------------
+
+FIGURE_SCENES = {
+    "fig1_initial_networks": ("fig1_degrees_class4",),
+    "fig2_relaxed_networks": ("fig2_stretches_class4",),
+    "fig3_length_histograms": ("fig3_lengths",),
+    "fig4_qq_lengths": ("fig4a_qq_lengths_class2", "fig4b_qq_lengths_class3"),
+    "fig5_laws_per_class": ("fig5_laws_class3",),
+    "fig6_shear_modulus": ("fig6_modulus_class2", "fig6b_modulus_class3"),
+    "fig7_pore_sizes": ("fig7_pores_class3",),
+    "fig8_pore_qq": ("fig8_pore_qq_class4",),
+    "appendix_table": ("table_statistics",),
+}
+"""Each paper figure script -> the bundled scene(s) that define its study."""
+
+OWN_STUDY = {"relax_ensemble", "modulus_sweep", "make_network", "relax", "shear_modulus",
+             "stress_strain", "_common.ensemble", "_common.network", "_common.params"}  # fmt: skip
+"""What a figure script would import or call to build its study itself: lmpnet's functions, or
+the helpers of _common for the scripts without a bundled scene."""
+
+
+def _names(path: Path) -> set[str]:
+    """The names a script imports and the ``_common.<name>`` it uses."""
+    import ast
+
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.alias):
+            names.add(node.name.rpartition(".")[2])
+        elif (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name)
+              and node.value.id == "_common"):  # fmt: skip
+            names.add(f"_common.{node.attr}")
+    return names
+
+
+def _constants(path: Path) -> tuple[str, ...]:
+    """The scene names a script declares in its ``SCENE`` or ``SCENES`` constant."""
+    import ast
+
+    for node in ast.parse(path.read_text()).body:
+        if isinstance(node, ast.Assign) and node.targets[0].id in ("SCENE", "SCENES"):
+            value = ast.literal_eval(node.value)
+            return (value,) if isinstance(value, str) else tuple(value)
+    return ()
+
+
+@pytest.mark.parametrize("name", FIGURE_SCENES)
+def test_a_figure_script_runs_its_bundled_scene_and_builds_no_study_of_its_own(name):
+    from lmpnet.scene import bundled_scenes
+
+    path = EXAMPLES / f"{name}.py"
+    assert _constants(path) == FIGURE_SCENES[name]
+    assert set(FIGURE_SCENES[name]) <= set(bundled_scenes())
+    used = _names(path)
+    assert "_common.study" in used
+    assert not used & OWN_STUDY, f"{name} builds its study itself: {sorted(used & OWN_STUDY)}"
+
+
+def test_every_bundled_figure_scene_is_drawn_by_its_script():
+    from lmpnet.scene import bundled_scenes, describe_bundled
+
+    drawn = {scene for scenes in FIGURE_SCENES.values() for scene in scenes}
+    paper = {n for n in bundled_scenes() if n.startswith("fig") or n == "table_statistics"}
+    assert paper == drawn
+    for script, scenes in FIGURE_SCENES.items():  # the header says which script draws it
+        for scene in scenes:
+            text = importlib.resources.files("lmpnet.scenes").joinpath(f"{scene}.toml")
+            assert f"examples/{script}.py" in text.read_text(), scene
+            assert describe_bundled(scene)
+
+
+def test_a_scripts_numbers_are_the_scenes_realization(tmp_path, monkeypatch):
+    """fig5 at one seed: its pooled lengths and their ranking are those of run_realization of
+    the bundled scene's class-III point, at the quick size, for that seed; and the relaxed state
+    a script draws is the network of ``generate`` at the positions of ``relax``."""
+    import tomllib
+
+    from lmpnet.analysis import bond_lengths, rank
+    from lmpnet.scene import Scene, build_network, load_scene, run_realization
+
+    module = load("fig5_laws_per_class", monkeypatch)
+    module.main(["--quick", "--realizations", "1", "--seed", "3", "--out", str(tmp_path),
+                 "--processes", "1"])  # fmt: skip
+    record = json.loads((tmp_path / "fig5_laws_per_class.json").read_text())
+    (point,) = [p for p in load_scene("fig5_laws_class3").points if p.scene.network.kind == "III"]
+    data = tomllib.loads(point.scene.to_toml())
+    data["network"].update(nx=20, ny=22, seed=3, realizations=1)
+    scene = Scene.from_dict(data)
+    result = run_realization(scene, None, 3)
+    sample = result["lengths"]["relaxed"]
+    expected = rank(sample)
+    got = record["rankings"]["III (25 %)"]
+    assert record["seeds"] == [3] and got["n"] == sample.size == expected.n
+    assert [f["law"] for f in got["fits"]] == list(expected.laws)
+    assert [f["params"] for f in got["fits"]] == [dict(f.params) for f in expected.fits]
+    assert [f["ad_A2"] for f in got["fits"]] == [f.ad_statistic for f in expected.fits]
+
+    common = sys.modules["_common"]
+    relaxed = common.relaxed_state(result)
+    network = build_network(scene, 3)
+    assert np.array_equal(relaxed.network.edges, network.edges)
+    assert np.array_equal(relaxed.positions, result["relax"]["positions"])
+    # lengths recomputed from the positions: round-off of a norm of O(1) vectors
+    assert np.allclose(bond_lengths(relaxed), sample, rtol=0, atol=1e-12)
