@@ -169,8 +169,9 @@ def with_options(args: argparse.Namespace, scene: Scene) -> Scene:
     """``scene`` (one point, no sweep) with the command-line options: ``network.seed``,
     ``network.realizations`` and, with ``--quick``, the class's :data:`QUICK_SIZE`."""
     data = tomllib.loads(scene.to_toml())
-    data["network"].update(seed=args.seed, realizations=args.realizations,
-                           **(QUICK_SIZE[scene.network.kind] if args.quick else {}))  # fmt: skip
+    data["network"].update(seed=args.seed, realizations=args.realizations)
+    if args.quick:
+        data["network"].update(QUICK_SIZE[scene.network.kind])
     return Scene.from_dict(data, name=scene.name)
 
 
@@ -189,15 +190,21 @@ def study(args: argparse.Namespace, *names: str) -> dict[str, list[Point]]:
     if not (args.realizations_given or args.quick):
         args.realizations = scenes[names[0]].network.realizations
         args.seeds = list(range(args.seed, args.seed + args.realizations))
-    points = {name: [(with_options(args, p.scene), dict(p.setting)) for p in scene.points]
-              if scene.is_sweep else [(with_options(args, scene), {})]
-              for name, scene in scenes.items()}  # fmt: skip
-    tasks = list(dict.fromkeys((s.to_toml(), seed) for name in names
-                               for s, _ in points[name] for seed in args.seeds))  # fmt: skip
-    done = dict(zip(tasks, map_tasks(realize, tasks, args.processes, desc=" + ".join(names)),
-                    strict=True))  # fmt: skip
-    return {name: [Point(s, setting, tuple(done[s.to_toml(), seed] for seed in args.seeds))
-                   for s, setting in points[name]] for name in names}  # fmt: skip
+    points = {}
+    for name, scene in scenes.items():
+        swept = [(p.scene, dict(p.setting)) for p in scene.points] or [(scene, {})]
+        points[name] = [(with_options(args, s), setting) for s, setting in swept]
+    texts = [s.to_toml() for name in names for s, _ in points[name]]
+    tasks = list(dict.fromkeys((text, seed) for text in texts for seed in args.seeds))
+    outcomes = map_tasks(realize, tasks, args.processes, desc=" + ".join(names))
+    done = dict(zip(tasks, outcomes, strict=True))
+    return {
+        name: [
+            Point(s, setting, tuple(done[s.to_toml(), seed] for seed in args.seeds))
+            for s, setting in points[name]
+        ]
+        for name in names
+    }
 
 
 def by_kind(points: list[Point]) -> dict[str, Point]:

@@ -30,13 +30,22 @@ def moduli(points: list, kind: str, law: str, seeds) -> ModulusSweep:
     chosen = [p for p in points if p.kind == kind and p.law == law]
     parameter = SWEPT[kind]
     values = [p.setting[f"network.{parameter}"] if parameter else None for p in chosen]
-    mu, mu0, bound = (np.array([p.values("shear_modulus", name) for p in chosen])
-                      for name in ("mu", "mu0", "error_bound"))  # fmt: skip
+    mu, mu0, bound = (
+        np.array([p.values("shear_modulus", name) for p in chosen])
+        for name in ("mu", "mu0", "error_bound")
+    )
     return ModulusSweep(
-        kind=kind, parameter=parameter, law=law, engine=chosen[0].scene.engine.name,
+        kind=kind,
+        parameter=parameter,
         values=np.array(values, dtype=object if parameter is None else float),
-        seeds=np.array(seeds), mu=mu, mu0=mu0, error_bound=bound, params={},
-    )  # fmt: skip
+        law=law,
+        engine=chosen[0].scene.engine.name,
+        seeds=np.array(seeds),
+        mu=mu,
+        mu0=mu0,
+        error_bound=bound,
+        params={},
+    )
 
 
 def main(argv=None) -> None:

@@ -149,8 +149,10 @@ FIGURE_SCENES = {
 }
 """Each paper figure script -> the bundled scene(s) that define its study."""
 
-OWN_STUDY = {"relax_ensemble", "modulus_sweep", "make_network", "relax", "shear_modulus",
-             "stress_strain", "_common.ensemble", "_common.network", "_common.params"}  # fmt: skip
+OWN_STUDY = {
+    *("relax_ensemble", "modulus_sweep", "make_network", "relax", "shear_modulus", "stress_strain"),
+    *("_common.ensemble", "_common.network", "_common.params"),
+}
 """What a figure script would import or call to build its study itself: lmpnet's functions, or
 the helpers of _common for the scripts without a bundled scene."""
 
@@ -163,8 +165,7 @@ def _names(path: Path) -> set[str]:
     for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.alias):
             names.add(node.name.rpartition(".")[2])
-        elif (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name)
-              and node.value.id == "_common"):  # fmt: skip
+        elif isinstance(node, ast.Attribute) and getattr(node.value, "id", None) == "_common":
             names.add(f"_common.{node.attr}")
     return names
 
@@ -215,8 +216,8 @@ def test_a_scripts_numbers_are_the_scenes_realization(tmp_path, monkeypatch):
     from lmpnet.scene import Scene, build_network, load_scene, run_realization
 
     module = load("fig5_laws_per_class", monkeypatch)
-    module.main(["--quick", "--realizations", "1", "--seed", "3", "--out", str(tmp_path),
-                 "--processes", "1"])  # fmt: skip
+    options = ["--quick", "--realizations", "1", "--seed", "3", "--processes", "1"]
+    module.main([*options, "--out", str(tmp_path)])
     record = json.loads((tmp_path / "fig5_laws_per_class.json").read_text())
     (point,) = [p for p in load_scene("fig5_laws_class3").points if p.scene.network.kind == "III"]
     data = tomllib.loads(point.scene.to_toml())
