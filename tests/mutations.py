@@ -55,6 +55,7 @@ def _t(*ids: str) -> tuple[str, ...]:
 
 
 FITS, SHEAR, RELAX = "lmpnet/analysis/fits.py", "lmpnet/shear.py", "lmpnet/relaxation.py"
+LAWS = "lmpnet/analysis/laws.py"
 SPRINGS, OUTPUT = "lmpnet/springs.py", "lmpnet/engines/lammps/output.py"
 LATTICES, STEPS = "lmpnet/generate/plane.py", "lmpnet/generate/steps.py"
 FAILURE = "lmpnet/failure.py"
@@ -95,7 +96,7 @@ MUTATIONS = (
     ),
     Mutation(
         "exponential AD critical value: 0.6/m -> 0.6/m^2",
-        FITS,
+        LAWS,
         "1.321 / (1.0 + 0.6 / m)",
         "1.321 / (1.0 + 0.6 / m**2)",
         _t(SCIPY_AD),
@@ -319,14 +320,14 @@ MUTATIONS = (
     # -- AD critical values ------------------------------------------------------------------------
     Mutation(
         "normal AD critical value without the 2.25/n^2 term",
-        FITS,
+        LAWS,
         "0.752 / (1.0 + 0.75 / n + 2.25 / n**2)",
         "0.752 / (1.0 + 0.75 / n)",
         _t(SCIPY_AD),
     ),
     Mutation(
         "lognormal AD case on x instead of log x",
-        FITS,
+        LAWS,
         "return (*_ad_normal(np.log(xs)),",
         "return (*_ad_normal(xs),",
         _t(SCIPY_AD),
@@ -348,43 +349,43 @@ MUTATIONS = (
     ),
     Mutation(
         "resume recomputes every realization",
-        "lmpnet/run.py",
-        "missing = [task for task in tasks if task[0] not in done]",
-        "missing = list(tasks)",
+        "lmpnet/run/runner.py",
+        "missing = [task for task in all_tasks if task[0] not in done]",
+        "missing = list(all_tasks)",
         _t(RESUME),
     ),
     Mutation(
         "plan: degrees relax first",
-        "lmpnet/scene.py",
-        '"degrees": Measure(("degrees",),',
-        '"degrees": Measure(("relax", "degrees"),',
+        "lmpnet/scene/measures.py",
+        '("degrees",), ("pool",), False, "node degrees',
+        '("relax", "degrees"), ("pool",), False, "node degrees',
         _t("test_scene.py::test_degrees_only_runs_no_relaxation"),
     ),
     # -- issue 18: sweeps, collapsed values, the store round trip ------------------------------
     Mutation(
         "collapsed values kept although excluded",
-        "lmpnet/run.py",
+        "lmpnet/run/summary.py",
         "    keep = x > tol\n",
         "    keep = x > -tol\n",
         _t("test_scene_sweep.py::test_collapsed_lengths_are_left_out_of_the_ranking_and_said"),
     ),
     Mutation(
         "spawn workers import the calling script",
-        "lmpnet/ensemble.py",
+        "lmpnet/scheduler.py",
         'sys.modules["__main__"] = types.ModuleType("__main__")',
         'sys.modules["__main__"] = main',
         _t("test_scene_sweep.py::test_a_plain_script_without_a_main_guard_runs_workers"),
     ),
     Mutation(
         "resume compares the scene texts",
-        "lmpnet/run.py",
+        "lmpnet/run/runner.py",
         "same_scene=lambda stored: _same_scene(stored, scene, store_path))",
         "same_scene=None)",
         _t("test_scene_sweep.py::test_resuming_compares_the_parsed_scene"),
     ),
     Mutation(
         "sweep grid varies the last key slowest",
-        "lmpnet/scene.py",
+        "lmpnet/scene/core.py",
         "for values in itertools.product(*(v for _, v in axes))]",
         "for values in itertools.product(*(v for _, v in axes[::-1]))]",
         _t("test_scene_sweep.py::test_a_sweep_is_a_grid_of_scenes_and_round_trips"),
