@@ -54,9 +54,19 @@ import shapely
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from lmpnet.analysis.arrangement import arrangement, polygons
 from lmpnet.errors import NetworkError
 
-__all__ = ["GRID", "METHODS", "Faces", "count_crossings", "faces", "plane_faces"]
+__all__ = [
+    "GRID",
+    "METHODS",
+    "NODING_BELOW",
+    "Faces",
+    "arrangement_faces",
+    "count_crossings",
+    "faces",
+    "plane_faces",
+]
 
 GRID = 1e-9
 """Default snap-rounding grid of the noding, in the units of the positions (``l_tri``)."""
@@ -177,7 +187,11 @@ def count_crossings(positions: np.ndarray, edges: np.ndarray) -> int:
     return int(crossing.sum())
 
 
-METHODS = ("auto", "noding")
+METHODS = ("auto", "noding", "arrangement")
+
+NODING_BELOW = 10_000
+"""``method="auto"`` nodes drawings of fewer edges than this with shapely (under ~0.3 s there),
+larger ones by :mod:`lmpnet.analysis.arrangement` (same faces and areas to the grid)."""
 
 
 def faces(
@@ -225,6 +239,11 @@ def faces(
     planar = plane_faces(x, e, grid_size or 0.0) if method == "auto" else None
     if planar is not None:
         return planar
+    big = method == "arrangement" or (method == "auto" and e.shape[0] >= NODING_BELOW)
+    if big and grid_size is not None:
+        drawn = arrangement_faces(x, e, grid_size)
+        if drawn is not None:
+            return drawn
     lines = shapely.linestrings(x[e])
     advice = "" if grid_size is None else f" even on a grid of {grid_size:g}"
     try:
@@ -253,6 +272,35 @@ def faces(
         n_dangles=int(shapely.get_num_geometries(dangles)),
         n_cut_edges=int(shapely.get_num_geometries(cuts)),
         grid_size=None if grid_size is None else float(grid_size),
+    )
+
+
+def arrangement_faces(positions: np.ndarray, edges: np.ndarray, grid_size: float = GRID
+                      ) -> Faces | None:  # fmt: skip
+    """The bounded faces of any drawing, noded in numpy (:mod:`lmpnet.analysis.arrangement`).
+
+    Crossings, dangles, bridges, nested pieces and collapsed pieces are all handled; the
+    segments that come closer than ``4 grid_size`` other than at a shared node (and those
+    joined to them by crossings) are noded by shapely with the same grid. None when the result
+    fails its checks (then :func:`faces` nodes the whole drawing with shapely). ~20 s and
+    ~1 GB for a relaxed 1e6-node class IV network, where noding takes ~170 s and ~4 GB.
+    """
+    x, e = _check(positions, edges)
+    if e.shape[0] == 0:
+        return None
+    drawn = arrangement(x, e, grid_size)
+    if drawn is None:
+        return None
+    return Faces(
+        shapes=functools.partial(polygons, drawn),
+        areas=drawn.areas,
+        n_edges=int(e.shape[0]),
+        n_segments=int(drawn.u.shape[0]),
+        n_crossings=drawn.n_crossings,
+        n_dangles=drawn.n_dangles,
+        n_cut_edges=drawn.n_cut_edges,
+        grid_size=float(grid_size),
+        method="arrangement",
     )
 
 
