@@ -45,7 +45,16 @@ import shapely
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-__all__ = ["MAX_PIECES", "Arrangement", "arrangement", "snap"]
+__all__ = [
+    "MAX_PIECES",
+    "Arrangement",
+    "arrangement",
+    "orbits",
+    "polygons",
+    "rotation",
+    "snap",
+    "walks",
+]
 
 MAX_PIECES = 1000
 """Most components with bounded faces the nesting test handles (else: shapely)."""
@@ -161,7 +170,8 @@ def candidate_pairs(lo: np.ndarray, hi: np.ndarray):
         i, j = box[a], box[b]
         corner = np.maximum(lo[i], lo[j])
         home = np.floor((corner - origin) / size).astype(np.int64)
-        ok = (home[:, 1] * width + home[:, 0] == cell[a]) & np.all(corner <= np.minimum(hi[i], hi[j]), axis=1)
+        mine = home[:, 1] * width + home[:, 0] == cell[a]
+        ok = mine & np.all(corner <= np.minimum(hi[i], hi[j]), axis=1)
         yield i[ok], j[ok]
         begin = stop
 
@@ -194,8 +204,9 @@ def _classify(x, u, v, length, i, j, tol, weight):
                            | (np.minimum(np.abs(o3), np.abs(o4)) < lj))  # fmt: skip
     pm, qm, rm, sm = p[maybe], q[maybe], r[maybe], s[maybe]
     close = np.zeros(i.shape[0], dtype=bool)
-    close[maybe] = np.minimum(np.minimum(_distance(pm, qm, rm), _distance(pm, qm, sm)),
-                              np.minimum(_distance(rm, sm, pm), _distance(rm, sm, qm))) < tol  # fmt: skip
+    near_i = np.minimum(_distance(pm, qm, rm), _distance(pm, qm, sm))
+    near_j = np.minimum(_distance(rm, sm, pm), _distance(rm, sm, qm))
+    close[maybe] = np.minimum(near_i, near_j) < tol
     crossing = (o1 * o2 < 0) & (o3 * o4 < 0)
     proper = crossing & ~close
     degenerate.append(np.column_stack([i[close], j[close]]))
@@ -230,9 +241,11 @@ def _node(x: np.ndarray, u: np.ndarray, v: np.ndarray, tol: float, weight: np.nd
     # is a sliver face narrower than tol (or two crossings at one point).
     same = np.flatnonzero(seg[1:] == seg[:-1])
     here, there = point[crossing[same]], point[crossing[same + 1]]
-    tight = (np.hypot(*(there - here).T) < tol) | (
-        _distance(x[u[other[same + 1]]], x[v[other[same + 1]]], here) < tol
-    ) | (_distance(x[u[other[same]]], x[v[other[same]]], there) < tol)
+    tight = (
+        (np.hypot(*(there - here).T) < tol)
+        | (_distance(x[u[other[same + 1]]], x[v[other[same + 1]]], here) < tol)
+        | (_distance(x[u[other[same]]], x[v[other[same]]], there) < tol)
+    )
     pairs = np.r_[crossing[same][tight], crossing[same + 1][tight]]
     seeds = np.zeros(m, dtype=bool)
     seeds[bad.ravel()] = True
@@ -298,19 +311,25 @@ def _originals(positions, edges, merged, u, v, n, dirty) -> tuple[np.ndarray, np
     return np.asarray(positions, dtype=float)[edges[wanted]], at[wanted]
 
 
-def _rotation(x: np.ndarray, a: np.ndarray, b: np.ndarray):
-    """Step 5: ``(origin, following)`` of the half-edges, or None on a tie of directions."""
+def rotation(x: np.ndarray, a: np.ndarray, b: np.ndarray):
+    """Step 5: ``(origin, following)`` of the ``2M`` half-edges (``2k``: ``a[k] -> b[k]``,
+    ``2k + 1`` the reverse): ``following[h]`` is the half-edge out of ``h``'s target just
+    clockwise of ``h``'s twin; None when two half-edges leave a vertex in the same direction."""
     n, m = x.shape[0], a.shape[0]
     origin = np.column_stack([a, b]).reshape(-1)
     target = np.column_stack([b, a]).reshape(-1)
     d = x[target] - x[origin]
     angle = np.arctan2(d[:, 1], d[:, 0])
-    order = np.lexsort((angle, origin))
+    # Sort by (origin, angle) as one int64 key: origin, then the angle's rank (equal angles,
+    # a tie that fails the check below, get consecutive ranks; lexsort is ~2x slower).
+    rank = np.empty(2 * m, dtype=np.int64)
+    rank[np.argsort(angle)] = np.arange(2 * m)
+    order = np.argsort(origin.astype(np.int64) * (2 * m) + rank)
     o_sorted, a_sorted = origin[order], angle[order]
     if np.any((o_sorted[1:] == o_sorted[:-1]) & (a_sorted[1:] == a_sorted[:-1])):
         return None
-    start = np.searchsorted(o_sorted, np.arange(n))
     count = np.bincount(o_sorted, minlength=n)
+    start = np.cumsum(count) - count
     position = np.empty(2 * m, dtype=np.int64)
     position[order] = np.arange(2 * m)
     twin = np.arange(2 * m) ^ 1
@@ -319,7 +338,8 @@ def _rotation(x: np.ndarray, a: np.ndarray, b: np.ndarray):
     return origin, order[clockwise]
 
 
-def _orbits(following: np.ndarray) -> np.ndarray:
+def orbits(following: np.ndarray) -> np.ndarray:
+    """``(H,)`` the orbit (face) of each half-edge under the permutation ``following``."""
     h = following.shape[0]
     _, orbit = connected_components(
         coo_matrix((np.ones(h), (np.arange(h), following)), shape=(h, h)),
@@ -368,7 +388,8 @@ def _nesting(x, origin, target, orbit, signed, comp_of, outer, comp, a):
     vertex_of[comp[a]] = a
     for c in carriers:
         point = x[vertex_of[c]]
-        near = bounded[(comp_of[bounded] != c) & np.all((lo[bounded] <= point) & (point <= hi[bounded]), axis=1)]
+        boxed = np.all((lo[bounded] <= point) & (point <= hi[bounded]), axis=1)
+        near = bounded[(comp_of[bounded] != c) & boxed]
         if near.shape[0] == 0:
             continue
         around = near[_winding(x, origin, target, orbit, near, point) != 0]
@@ -395,21 +416,49 @@ def arrangement(positions: np.ndarray, edges: np.ndarray, grid: float) -> Arrang
         return None
     tol = 4.0 * grid
     splits, dirty, piece, n_crossings = _node(unique, u, v, tol, weight)
-    x, a, b = _pieces(unique, u, v, splits, dirty, piece, grid, functools.partial(
-        _originals, positions, edges, inverse[edges], u, v, unique.shape[0]))
+    x, a, b = _pieces(
+        unique,
+        u,
+        v,
+        splits,
+        dirty,
+        piece,
+        grid,
+        functools.partial(_originals, positions, edges, inverse[edges], u, v, unique.shape[0]),
+    )
     a, b = _unique_edges(a, b, x.shape[0])
-    rotation = _rotation(x, a, b)
-    if rotation is None:
+    faces = _faces(x, a, b)
+    if faces is None:
         return None
-    origin, following = rotation
+    orbit, following, first, inner, signed, holes = faces
+    areas = signed.copy()
+    for face, rings in holes.items():
+        areas[face] += signed[rings].sum()
+    bounded = np.flatnonzero(inner & (areas > 0))
+    n_bridges = int(np.sum(orbit[0::2] == orbit[1::2]))
+    n_dangles = _dangles(x.shape[0], a, b)
+    return Arrangement(
+        x=x, u=a, v=b, orbit=orbit, following=following, first=first, bounded=bounded,
+        areas=areas[bounded], holes=holes, n_crossings=n_crossings, n_dangles=n_dangles,
+        n_cut_edges=n_bridges - n_dangles, n_degenerate=int(dirty.sum()),
+    )  # fmt: skip
+
+
+def _faces(x: np.ndarray, a: np.ndarray, b: np.ndarray):
+    """Step 5 on the noded drawing: ``(orbit, following, first, inner, signed, holes)``, or
+    None when a check fails (module docstring). ``inner`` marks the orbits that are not a
+    component's outer face, ``signed`` is every orbit's shoelace area."""
+    turned = rotation(x, a, b)
+    if turned is None:
+        return None
+    origin, following = turned
     target = np.column_stack([b, a]).reshape(-1)
-    orbit = _orbits(following)
-    n_orbits = int(orbit.max()) + 1
-    n = x.shape[0]
+    orbit = orbits(following)
+    n_orbits, n, h = int(orbit.max()) + 1, x.shape[0], 2 * a.shape[0]
     _, comp = connected_components(coo_matrix((np.ones(a.shape[0]), (a, b)), shape=(n, n)),
                                    directed=False)  # fmt: skip
-    first = np.full(n_orbits, 2 * a.shape[0])
-    np.minimum.at(first, orbit, np.arange(2 * a.shape[0]))
+    first = np.full(n_orbits, h)
+    np.minimum.at(first, orbit, np.arange(h))
     comp_of = comp[origin[first]]
     n_comp = int(comp.max()) + 1
     used = np.zeros(n, dtype=bool)
@@ -418,7 +467,7 @@ def arrangement(positions: np.ndarray, edges: np.ndarray, grid: float) -> Arrang
              + np.bincount(comp_of, minlength=n_comp))  # fmt: skip
     if np.any(euler[np.unique(comp[a])] != 2):
         return None
-    base = x[origin[first[orbit]]]
+    base = x[origin[first[orbit]]]  # shoelace about each orbit's first vertex
     cross = _cross(x[origin] - base, x[target] - base)
     signed = np.bincount(orbit, weights=cross, minlength=n_orbits) / 2.0
     by_comp = np.lexsort((signed, comp_of))
@@ -432,32 +481,22 @@ def arrangement(positions: np.ndarray, edges: np.ndarray, grid: float) -> Arrang
     if np.sum(np.bincount(comp_of, minlength=n_comp) >= 2) > MAX_PIECES:
         return None
     holes = _nesting(x, origin, target, orbit, signed, comp_of, outer, comp, a)
-    areas = signed.copy()
-    for face, rings in holes.items():
-        areas[face] += signed[rings].sum()
-    bounded = np.flatnonzero(inner & (areas > 0))
-    n_bridges = int(np.sum(orbit[0::2] == orbit[1::2]))
-    n_dangles = _dangles(n, a, b)
-    return Arrangement(
-        x=x, u=a, v=b, orbit=orbit, following=following, first=first, bounded=bounded,
-        areas=areas[bounded], holes=holes, n_crossings=n_crossings, n_dangles=n_dangles,
-        n_cut_edges=n_bridges - n_dangles, n_degenerate=int(dirty.sum()),
-    )  # fmt: skip
+    return orbit, following, first, inner, signed, holes
 
 
-def _walks(arr: Arrangement, orbits: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``(coords, rows)``: the vertices of each orbit in walk order, all orbits at once."""
-    origin = np.column_stack([arr.u, arr.v]).reshape(-1)
-    size = np.bincount(arr.orbit, minlength=arr.first.shape[0])[orbits]
-    rows = np.repeat(np.arange(orbits.shape[0]), size)
+def walks(x, origin, following, orbit, first, chosen) -> tuple[np.ndarray, np.ndarray]:
+    """``(coords, rows)``: the vertices of each orbit in ``chosen`` in walk order, from its
+    half-edge ``first[orbit]`` on; all orbits at once (step ``s`` puts every ``s``-th vertex)."""
+    size = np.bincount(orbit, minlength=first.shape[0])[chosen]
+    rows = np.repeat(np.arange(chosen.shape[0]), size)
     offsets = np.cumsum(size) - size
     coords = np.empty((rows.shape[0], 2))
-    h = arr.first[orbits].copy()
-    live = np.arange(orbits.shape[0])
-    for step in range(int(size.max()) if orbits.shape[0] else 0):
+    h = first[chosen].copy()
+    live = np.arange(chosen.shape[0])
+    for step in range(int(size.max()) if chosen.shape[0] else 0):
         live = live[size[live] > step]
-        coords[offsets[live] + step] = arr.x[origin[h[live]]]
-        h[live] = arr.following[h[live]]
+        coords[offsets[live] + step] = x[origin[h[live]]]
+        h[live] = following[h[live]]
     return coords, rows
 
 
@@ -504,7 +543,8 @@ def polygons(arr: Arrangement) -> np.ndarray:
     special[list(arr.holes)] = True
     out = np.empty(arr.bounded.shape[0], dtype=object)
     plain = ~special[arr.bounded]
-    coords, rows = _walks(arr, arr.bounded[plain])
+    origin = np.column_stack([arr.u, arr.v]).reshape(-1)
+    coords, rows = walks(arr.x, origin, arr.following, arr.orbit, arr.first, arr.bounded[plain])
     out[plain] = shapely.polygons(shapely.linearrings(coords, indices=rows))
     for k in np.flatnonzero(~plain):
         face = int(arr.bounded[k])

@@ -54,7 +54,7 @@ import shapely
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from lmpnet.analysis.arrangement import arrangement, polygons
+from lmpnet.analysis.arrangement import arrangement, orbits, polygons, rotation, walks
 from lmpnet.errors import NetworkError
 
 __all__ = [
@@ -345,33 +345,17 @@ def _plane(x: np.ndarray, e: np.ndarray) -> Faces | None:
     n, m = x.shape[0], e.shape[0]
     if m == 0:
         return None
-    origin = e.reshape(-1)  # half-edge 2b: e[b,0] -> e[b,1]; 2b + 1 the reverse
-    target = e[:, ::-1].reshape(-1)
-    d = x[target] - x[origin]
     pieces, _ = connected_components(
         coo_matrix((np.ones(m), (e[:, 0], e[:, 1])), shape=(n, n)), directed=False
     )
     if pieces != 1:
         return None  # not one connected drawing (isolated nodes included)
-    angle = np.arctan2(d[:, 1], d[:, 0])
-    order = np.lexsort((angle, origin))  # around each node, counterclockwise
-    o_sorted, a_sorted = origin[order], angle[order]
-    if np.any((o_sorted[1:] == o_sorted[:-1]) & (a_sorted[1:] == a_sorted[:-1])):
+    rotated = rotation(x, e[:, 0], e[:, 1])  # half-edge 2b: e[b,0] -> e[b,1]; 2b + 1 reverse
+    if rotated is None:
         return None  # two edges leave a node in the same direction: overlapping segments
-    start = np.searchsorted(o_sorted, np.arange(n))
-    count = np.bincount(o_sorted, minlength=n)
-    position = np.empty(2 * m, dtype=np.int64)
-    position[order] = np.arange(2 * m)
-    # The half-edge just clockwise of twin(h) around target(h): one step back, wrapping.
-    twin = np.arange(2 * m) ^ 1
-    p = position[twin]
-    node = origin[twin]
-    clockwise = start[node] + (p - start[node] - 1) % count[node]
-    following = order[clockwise]
-    _, face = connected_components(
-        coo_matrix((np.ones(2 * m), (np.arange(2 * m), following)), shape=(2 * m, 2 * m)),
-        directed=True, connection="strong",
-    )  # fmt: skip
+    origin, following = rotated
+    target = e[:, ::-1].reshape(-1)
+    face = orbits(following)
     n_faces = int(face.max()) + 1
     if n - m + n_faces != 2 or np.any(face[0::2] == face[1::2]):
         return None  # not genus 0, or a bridge / dangle (same face on both sides)
@@ -417,16 +401,5 @@ def _revisits(face: np.ndarray, origin: np.ndarray, n: int) -> bool:
 
 def _rings(x, origin, following, face, first, bounded) -> np.ndarray:
     """Polygons of the bounded faces, vertices in walk order (counterclockwise)."""
-    keep = np.flatnonzero(bounded)
-    size = np.bincount(face)
-    # Walk every face at once from its first half-edge: step s puts the s-th vertex in place.
-    rows = np.repeat(np.arange(len(keep)), size[keep])
-    offsets = np.concatenate([[0], np.cumsum(size[keep])[:-1]])
-    coords = np.empty((len(rows), 2))
-    h = first[keep]
-    live = np.arange(len(keep))
-    for step in range(int(size[keep].max()) if len(keep) else 0):
-        live = live[size[keep][live] > step]
-        coords[offsets[live] + step] = x[origin[h[live]]]
-        h[live] = following[h[live]]
+    coords, rows = walks(x, origin, following, face, first, np.flatnonzero(bounded))
     return shapely.polygons(shapely.linearrings(coords, indices=rows))
