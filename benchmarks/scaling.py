@@ -19,8 +19,10 @@ clock, rank 0):
 - ``check``: springs.py's residual and the ``Relaxed`` (``relax`` wall minus ``timings["total"]``);
 - ``shear``: one sheared relaxation (``lmpnet.shear.shear``, ``gamma = 1e-3``): the unit step of
   a modulus (two of them) or of a stress-strain curve;
-- ``analysis``: relaxed bond lengths, degrees, pore areas (shapely), the ranking of the bond
-  lengths (``lmpnet.analysis.rank``).
+- ``analysis``: relaxed bond lengths, degrees, pore areas (``lmpnet.analysis.pore_areas``), the
+  ranking of the bond lengths (``lmpnet.analysis.rank``); the pore areas alone are also
+  reported (``pores``, wall and CPU seconds: the CPU time is what a loaded machine does not
+  inflate), with the 1-minute load average at the end of the case (``load``).
 
 The relaxation uses lmpnet's LAMMPS defaults except ``ftol`` (``--ftol``, default 1e-7; the
 paper-scale default 1e-10 is tighter than 1e-6 l_tri needs), ``per_bond=False`` (bond forces
@@ -134,7 +136,9 @@ def run_case(kind: str, law: str, n: int, args) -> dict:
     t = time.perf_counter()
     lengths = bond_lengths(relaxed)
     degrees(relaxed)
+    t_pores, cpu = time.perf_counter(), time.process_time()
     pores = pore_areas(relaxed)
+    pores_wall, pores_cpu = time.perf_counter() - t_pores, time.process_time() - cpu
     rank(lengths)
     stages["analysis"] = time.perf_counter() - t
     after["analysis"] = _peak_mb()
@@ -163,6 +167,9 @@ def run_case(kind: str, law: str, n: int, args) -> dict:
         "converged": bool(relaxed.converged and sheared.converged),
         "force_norm": relaxed.force_norm,
         "n_pores": len(pores),
+        "pores_seconds": pores_wall,
+        "pores_cpu_seconds": pores_cpu,
+        "load_average": os.getloadavg()[0],
         "error": None,
         "reference_seconds": None,
     }
@@ -254,6 +261,9 @@ def report(records: list[dict], meta: dict, out: Path) -> None:
                 fmt(r["total"], ".3g"),
                 f"{100 * r['python'] / r['total']:.1f}",
                 f"{r['peak_mb']:.0f}",
+                fmt(r.get("pores_seconds"), ".3g"),
+                fmt(r.get("pores_cpu_seconds"), ".3g"),
+                fmt(r.get("load_average"), ".1f"),
                 fmt(r.get("peak_mb_rank0_after", {}).get("relax"), ".0f"),
                 r["iterations"],
                 fmt(r["error"], ".1e"),
@@ -271,6 +281,9 @@ def report(records: list[dict], meta: dict, out: Path) -> None:
         "total (s)",
         "Python %",
         "peak MB",
+        "pores (s)",
+        "pores CPU (s)",
+        "load",
         "peak MB after relax (rank 0)",
         "iterations",
         "max error",

@@ -59,7 +59,7 @@ __all__ = [
 MAX_PIECES = 1000
 """Most components with bounded faces the nesting test handles (else: shapely)."""
 
-PAIR_CHUNK = 2_000_000
+PAIR_CHUNK = 500_000
 """Candidate pairs classified at once (bounds the memory of step 2: ~100 bytes a pair)."""
 
 
