@@ -34,9 +34,20 @@ faces' areas add up to the outer one's to round-off (a crossing makes two faces 
 their sum would exceed it). Edges shorter than the grid (twin nodes collapsed onto one point)
 are contracted first, as snap rounding would. Drawings with two edges leaving a node in the
 same direction, bridges or dangles (an edge with the same face on both sides), or a face that
-visits a node twice go to the noding path. Vectorized numpy and scipy's
+visits a node twice go to the arrangement path (below) or the noding. Vectorized numpy and scipy's
 ``connected_components``; measured ~1 s for 3e5 edges instead of ~30 s, 3 s for 3e6 edges
 instead of 160 s and 7 GB, linear in ``E`` up to the sorts.
+
+**Arrangement path.** Drawings of :data:`NODING_BELOW` edges or more that are not plane
+embeddings (crossings: class IV; collapsed pieces, dangles, bridges, several pieces: relaxed
+class III, class IV) are noded in numpy by :mod:`lmpnet.analysis.arrangement`: vertices rounded
+to the grid as GEOS rounds them, proper crossings split exactly, the few segments that come
+closer than ``4 grid_size`` other than at a shared node (with everything joined to them by
+crossings) noded by shapely on the same grid, the faces walked from the rotation system as
+above, pieces nested in faces subtracted as holes. Same faces, areas to the grid and dangle /
+cut-edge counts as the noding (tested); ~20 CPU s and ~1 GB for a relaxed 1e6-node class IV
+network, where the noding takes ~170 s and ~4 GB. Smaller drawings keep the noding (under
+~0.3 s there); ``method="arrangement"`` asks for the arrangement path at any size.
 
 Nothing here is normalized: areas are in the units of ``positions`` squared; see
 :func:`lmpnet.analysis.measures.pore_areas` for areas over ``A0 = sqrt(3)/4 l_tri^2``.
@@ -93,7 +104,11 @@ class Faces:
         grid_size: the snap-rounding grid of the noding (None: floating-point noding, or the
             plane-embedding path, which needs none).
         method: ``"plane"`` (the drawing was proven a plane embedding and its faces read off
-            directly) or ``"noding"`` (shapely noding and polygonize).
+            directly), ``"arrangement"`` (noded in numpy, :func:`arrangement_faces`) or
+            ``"noding"`` (shapely noding and polygonize). The arrangement path counts
+            ``n_crossings`` among the edges after merging the nodes that round to one grid
+            point (:func:`count_crossings` counts the unmerged edges: more where pieces
+            collapsed), and ``n_segments`` after dropping repeated segments.
     """
 
     shapes: np.ndarray | Callable[[], np.ndarray]
@@ -205,16 +220,19 @@ def faces(
 
     Crossing edges are split at their crossings before faces are found (see the module
     docstring); drawings proven to be plane embeddings take the fast path instead
-    (:func:`plane_faces`). The outer face is never returned. Vectorized: ~0.15 s for 8485 edges
-    by noding, ~0.02 s by the fast path.
+    (:func:`plane_faces`), and large drawings the arrangement path (:func:`arrangement_faces`).
+    The outer face is never returned. Vectorized: ~0.15 s for 8485 edges by noding, ~0.02 s by
+    the fast path.
 
     Args:
         positions: ``(N, 2)`` node positions (any configuration: initial, relaxed, sheared).
         edges: ``(E, 2)`` node indices of the edges.
         grid_size: snap-rounding grid of the noding, in the units of ``positions``; None for
             floating-point noding (exact to round-off, but can fail on degenerate drawings).
-        method: ``"auto"`` (the fast path where it applies, else noding) or ``"noding"``
-            (always shapely).
+        method: ``"auto"`` (the plane path where it applies, else the arrangement path from
+            :data:`NODING_BELOW` edges on, else noding), ``"noding"`` (always shapely) or
+            ``"arrangement"`` (the plane path skipped, the arrangement path at any size;
+            noding where its checks fail or ``grid_size`` is None).
 
     Returns:
         A :class:`Faces` with the polygons and their areas (units of ``positions`` squared).
