@@ -20,9 +20,10 @@ clock, rank 0):
 - ``shear``: one sheared relaxation (``lmpnet.shear.shear``, ``gamma = 1e-3``): the unit step of
   a modulus (two of them) or of a stress-strain curve;
 - ``analysis``: relaxed bond lengths, degrees, pore areas (``lmpnet.analysis.pore_areas``), the
-  ranking of the bond lengths (``lmpnet.analysis.rank``); the pore areas alone are also
-  reported (``pores``, wall and CPU seconds: the CPU time is what a loaded machine does not
-  inflate), with the 1-minute load average at the end of the case (``load``).
+  ranking of the bond lengths (``lmpnet.analysis.rank``; not for a sample constant to
+  round-off, ``spread_problem``: class I relaxes to the regular lattice); the pore areas alone
+  are also reported (``pores``, wall and CPU seconds: a loaded machine inflates the wall time,
+  not the CPU time), with the 1-minute load average at the end of the case (``load``).
 
 The relaxation uses lmpnet's LAMMPS defaults except ``ftol`` (``--ftol``, default 1e-7; the
 paper-scale default 1e-10 is tighter than 1e-6 l_tri needs), ``per_bond=False`` (bond forces
@@ -98,7 +99,7 @@ def _peak_mb() -> float:
 def run_case(kind: str, law: str, n: int, args) -> dict:
     """One realization, every stage timed; returns the record (the same on every rank)."""
     import lmpnet
-    from lmpnet.analysis import bond_lengths, degrees, pore_areas, rank
+    from lmpnet.analysis import bond_lengths, degrees, pore_areas, rank, spread_problem
     from lmpnet.engines.lammps import parallel
     from lmpnet.shear import shear
 
@@ -139,7 +140,9 @@ def run_case(kind: str, law: str, n: int, args) -> dict:
     t_pores, cpu = time.perf_counter(), time.process_time()
     pores = pore_areas(relaxed)
     pores_wall, pores_cpu = time.perf_counter() - t_pores, time.process_time() - cpu
-    rank(lengths)
+    ranked = spread_problem(lengths) is None  # class I relaxes to the regular lattice
+    if ranked:
+        rank(lengths)
     stages["analysis"] = time.perf_counter() - t
     after["analysis"] = _peak_mb()
     comm = parallel.world()
@@ -167,6 +170,7 @@ def run_case(kind: str, law: str, n: int, args) -> dict:
         "converged": bool(relaxed.converged and sheared.converged),
         "force_norm": relaxed.force_norm,
         "n_pores": len(pores),
+        "ranked": ranked,
         "pores_seconds": pores_wall,
         "pores_cpu_seconds": pores_cpu,
         "load_average": os.getloadavg()[0],
