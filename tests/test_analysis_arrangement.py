@@ -5,13 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import shapely
+from test_analysis_pores import NOT_PLANE, SQUARE_EDGES, UNIT_SQUARE
 
 import lmpnet
 from lmpnet.analysis import arrangement
 from lmpnet.analysis.pores import GRID, NODING_BELOW, arrangement_faces, faces
 
-UNIT_SQUARE = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
-SQUARE_EDGES = [[0, 1], [1, 2], [2, 3], [3, 0]]
 # Snap rounding moves every vertex and crossing by <= GRID / 2 (module docstring of pores):
 # a face's area by <= its perimeter times GRID; the faces here have perimeters below ~20.
 ATOL = 20 * GRID
@@ -37,18 +36,7 @@ def assert_same_faces(positions, edges, *, counts=True):
 @pytest.mark.parametrize(
     ("name", "positions", "edges"),
     [
-        ("crossing diagonals", UNIT_SQUARE, [*SQUARE_EDGES, [0, 2], [1, 3]]),
-        ("dangling edge", np.vstack([UNIT_SQUARE, [[2.0, 2.0]]]), [*SQUARE_EDGES, [2, 4]]),
-        ("bridge to a triangle", np.vstack([UNIT_SQUARE, [[3, 0], [4, 0], [3, 1.0]]]),
-         [*SQUARE_EDGES, [1, 4], [4, 5], [5, 6], [6, 4]]),
-        ("two triangles at one node", np.array([[0, 0], [1, 0], [0, 1], [-1, 0], [0, -1.0]]),
-         [[0, 1], [1, 2], [2, 0], [0, 3], [3, 4], [4, 0]]),
-        ("overlapping edges", np.array([[0, 0], [1, 0], [2, 0], [1, 1.0]]),
-         [[0, 1], [0, 2], [1, 3], [2, 3], [0, 3]]),
-        ("two pieces", np.vstack([UNIT_SQUARE, UNIT_SQUARE + 3]),
-         [*SQUARE_EDGES, *(np.array(SQUARE_EDGES) + 4).tolist()]),
-        ("a square inside a square", np.vstack([UNIT_SQUARE * 3, UNIT_SQUARE + 1]),
-         [*SQUARE_EDGES, *(np.array(SQUARE_EDGES) + 4).tolist(), [0, 4]]),
+        *NOT_PLANE,
         ("a loose square inside a square", np.vstack([UNIT_SQUARE * 3, UNIT_SQUARE + 1]),
          [*SQUARE_EDGES, *(np.array(SQUARE_EDGES) + 4).tolist()]),
         ("nested three deep", np.vstack([UNIT_SQUARE * 9, UNIT_SQUARE * 5 + 2, UNIT_SQUARE + 4]),

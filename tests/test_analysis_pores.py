@@ -199,23 +199,25 @@ def test_the_fast_path_finds_the_faces_noding_finds(kind, relaxed):
     assert_union(fast)
 
 
-@pytest.mark.parametrize(
-    ("name", "positions", "edges"),
-    [
-        ("crossing diagonals", UNIT_SQUARE, [*SQUARE_EDGES, [0, 2], [1, 3]]),
-        ("dangling edge", np.vstack([UNIT_SQUARE, [[2.0, 2.0]]]), [*SQUARE_EDGES, [2, 4]]),
-        ("bridge to a triangle", np.vstack([UNIT_SQUARE, [[3, 0], [4, 0], [3, 1.0]]]),
-         [*SQUARE_EDGES, [1, 4], [4, 5], [5, 6], [6, 4]]),
-        ("two triangles at one node", np.array([[0, 0], [1, 0], [0, 1], [-1, 0], [0, -1.0]]),
-         [[0, 1], [1, 2], [2, 0], [0, 3], [3, 4], [4, 0]]),
-        ("overlapping edges", np.array([[0, 0], [1, 0], [2, 0], [1, 1.0]]),
-         [[0, 1], [0, 2], [1, 3], [2, 3], [0, 3]]),
-        ("two pieces", np.vstack([UNIT_SQUARE, UNIT_SQUARE + 3]),
-         [*SQUARE_EDGES, *(np.array(SQUARE_EDGES) + 4).tolist()]),
-        ("a square inside a square", np.vstack([UNIT_SQUARE * 3, UNIT_SQUARE + 1]),
-         [*SQUARE_EDGES, *(np.array(SQUARE_EDGES) + 4).tolist(), [0, 4]]),
-    ],
-)  # fmt: skip
+# Drawings that are not plane embeddings (name, positions, edges); also the arrangement path's
+# known cases (test_analysis_arrangement.py).
+NOT_PLANE = [
+    ("crossing diagonals", UNIT_SQUARE, [*SQUARE_EDGES, [0, 2], [1, 3]]),
+    ("dangling edge", np.vstack([UNIT_SQUARE, [[2.0, 2.0]]]), [*SQUARE_EDGES, [2, 4]]),
+    ("bridge to a triangle", np.vstack([UNIT_SQUARE, [[3, 0], [4, 0], [3, 1.0]]]),
+     [*SQUARE_EDGES, [1, 4], [4, 5], [5, 6], [6, 4]]),
+    ("two triangles at one node", np.array([[0, 0], [1, 0], [0, 1], [-1, 0], [0, -1.0]]),
+     [[0, 1], [1, 2], [2, 0], [0, 3], [3, 4], [4, 0]]),
+    ("overlapping edges", np.array([[0, 0], [1, 0], [2, 0], [1, 1.0]]),
+     [[0, 1], [0, 2], [1, 3], [2, 3], [0, 3]]),
+    ("two pieces", np.vstack([UNIT_SQUARE, UNIT_SQUARE + 3]),
+     [*SQUARE_EDGES, *(np.array(SQUARE_EDGES) + 4).tolist()]),
+    ("a square inside a square", np.vstack([UNIT_SQUARE * 3, UNIT_SQUARE + 1]),
+     [*SQUARE_EDGES, *(np.array(SQUARE_EDGES) + 4).tolist(), [0, 4]]),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("name", "positions", "edges"), NOT_PLANE)
 def test_the_fast_path_declines_what_it_cannot_prove(name, positions, edges):
     assert plane_faces(np.asarray(positions, dtype=float), np.asarray(edges)) is None, name
     f = faces(positions, edges)
