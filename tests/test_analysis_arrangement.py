@@ -129,3 +129,14 @@ def test_candidate_pairs_are_every_overlapping_pair_once():
     want = np.column_stack(np.nonzero(np.triu(overlap, 1)))
     assert found.shape == want.shape
     assert np.array_equal(np.unique(found, axis=0), want)
+
+
+def test_more_pieces_than_the_nesting_test_takes_go_to_noding():
+    count = arrangement.MAX_PIECES + 1
+    x = np.vstack([UNIT_SQUARE + np.array([2.0 * k, 0.0]) for k in range(count)])
+    edges = np.vstack([np.array(SQUARE_EDGES) + 4 * k for k in range(count)])
+    assert arrangement.arrangement(x, edges, GRID) is None
+    f = faces(x, edges, method="arrangement")
+    assert f.method == "noding" and f.n_faces == count
+    few = faces(x[:40], edges[:40], method="arrangement")
+    assert few.method == "arrangement" and few.n_faces == 10

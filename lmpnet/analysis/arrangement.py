@@ -56,8 +56,9 @@ __all__ = [
     "walks",
 ]
 
-MAX_PIECES = 1000
-"""Most components with bounded faces the nesting test handles (else: shapely)."""
+MAX_PIECES = 100
+"""Most components with bounded faces the nesting test handles (else: shapely). The test costs
+``O(F + E)`` per component; the networks lmpnet builds are one component."""
 
 PAIR_CHUNK = 500_000
 """Candidate pairs classified at once (bounds the memory of step 2: ~100 bytes a pair)."""
@@ -361,8 +362,9 @@ def _dangles(n: int, a: np.ndarray, b: np.ndarray) -> int:
 
 def _winding(x, origin, target, orbit, faces, point) -> np.ndarray:
     """Winding number of ``point`` about each orbit in ``faces`` (Sunday's crossing rule)."""
-    inside = np.isin(orbit, faces)
-    h = np.flatnonzero(inside)
+    chosen = np.zeros(int(orbit.max()) + 1, dtype=bool)
+    chosen[faces] = True
+    h = np.flatnonzero(chosen[orbit])
     p, q = x[origin[h]] - point, x[target[h]] - point
     side = p[:, 0] * q[:, 1] - p[:, 1] * q[:, 0]
     up = (p[:, 1] <= 0) & (q[:, 1] > 0) & (side > 0)
