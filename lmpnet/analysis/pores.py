@@ -34,9 +34,20 @@ faces' areas add up to the outer one's to round-off (a crossing makes two faces 
 their sum would exceed it). Edges shorter than the grid (twin nodes collapsed onto one point)
 are contracted first, as snap rounding would. Drawings with two edges leaving a node in the
 same direction, bridges or dangles (an edge with the same face on both sides), or a face that
-visits a node twice go to the noding path. Vectorized numpy and scipy's
+visits a node twice go to the arrangement path (below) or the noding. Vectorized numpy and scipy's
 ``connected_components``; measured ~1 s for 3e5 edges instead of ~30 s, 3 s for 3e6 edges
 instead of 160 s and 7 GB, linear in ``E`` up to the sorts.
+
+**Arrangement path.** Drawings of :data:`NODING_BELOW` edges or more that are not plane
+embeddings (crossings: class IV; collapsed pieces, dangles, bridges, several pieces: relaxed
+class III, class IV) are noded in numpy by :mod:`lmpnet.analysis.arrangement`: vertices rounded
+to the grid as GEOS rounds them, proper crossings split exactly, the few segments that come
+closer than ``4 grid_size`` other than at a shared node (with everything joined to them by
+crossings) noded by shapely on the same grid, the faces walked from the rotation system as
+above, pieces nested in faces subtracted as holes. Same faces, areas to the grid and dangle /
+cut-edge counts as the noding (tested); ~20 CPU s and ~1 GB for a relaxed 1e6-node class IV
+network, where the noding takes ~170 s and ~4 GB. Smaller drawings keep the noding (under
+~0.3 s there); ``method="arrangement"`` asks for the arrangement path at any size.
 
 Nothing here is normalized: areas are in the units of ``positions`` squared; see
 :func:`lmpnet.analysis.measures.pore_areas` for areas over ``A0 = sqrt(3)/4 l_tri^2``.
@@ -54,9 +65,19 @@ import shapely
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from lmpnet.analysis.arrangement import arrangement, orbits, polygons, rotation, walks
 from lmpnet.errors import NetworkError
 
-__all__ = ["GRID", "METHODS", "Faces", "count_crossings", "faces", "plane_faces"]
+__all__ = [
+    "GRID",
+    "METHODS",
+    "NODING_BELOW",
+    "Faces",
+    "arrangement_faces",
+    "count_crossings",
+    "faces",
+    "plane_faces",
+]
 
 GRID = 1e-9
 """Default snap-rounding grid of the noding, in the units of the positions (``l_tri``)."""
@@ -83,7 +104,11 @@ class Faces:
         grid_size: the snap-rounding grid of the noding (None: floating-point noding, or the
             plane-embedding path, which needs none).
         method: ``"plane"`` (the drawing was proven a plane embedding and its faces read off
-            directly) or ``"noding"`` (shapely noding and polygonize).
+            directly), ``"arrangement"`` (noded in numpy, :func:`arrangement_faces`) or
+            ``"noding"`` (shapely noding and polygonize). The arrangement path counts
+            ``n_crossings`` among the edges after merging the nodes that round to one grid
+            point (:func:`count_crossings` counts the unmerged edges: more where pieces
+            collapsed), and ``n_segments`` after dropping repeated segments.
     """
 
     shapes: np.ndarray | Callable[[], np.ndarray]
@@ -177,7 +202,11 @@ def count_crossings(positions: np.ndarray, edges: np.ndarray) -> int:
     return int(crossing.sum())
 
 
-METHODS = ("auto", "noding")
+METHODS = ("auto", "noding", "arrangement")
+
+NODING_BELOW = 10_000
+"""``method="auto"`` nodes drawings of fewer edges than this with shapely (under ~0.3 s there),
+larger ones by :mod:`lmpnet.analysis.arrangement` (same faces and areas to the grid)."""
 
 
 def faces(
@@ -191,16 +220,19 @@ def faces(
 
     Crossing edges are split at their crossings before faces are found (see the module
     docstring); drawings proven to be plane embeddings take the fast path instead
-    (:func:`plane_faces`). The outer face is never returned. Vectorized: ~0.15 s for 8485 edges
-    by noding, ~0.02 s by the fast path.
+    (:func:`plane_faces`), and large drawings the arrangement path (:func:`arrangement_faces`).
+    The outer face is never returned. Vectorized: ~0.15 s for 8485 edges by noding, ~0.02 s by
+    the fast path.
 
     Args:
         positions: ``(N, 2)`` node positions (any configuration: initial, relaxed, sheared).
         edges: ``(E, 2)`` node indices of the edges.
         grid_size: snap-rounding grid of the noding, in the units of ``positions``; None for
             floating-point noding (exact to round-off, but can fail on degenerate drawings).
-        method: ``"auto"`` (the fast path where it applies, else noding) or ``"noding"``
-            (always shapely).
+        method: ``"auto"`` (the plane path where it applies, else the arrangement path from
+            :data:`NODING_BELOW` edges on, else noding), ``"noding"`` (always shapely) or
+            ``"arrangement"`` (the plane path skipped, the arrangement path at any size;
+            noding where its checks fail or ``grid_size`` is None).
 
     Returns:
         A :class:`Faces` with the polygons and their areas (units of ``positions`` squared).
@@ -225,6 +257,11 @@ def faces(
     planar = plane_faces(x, e, grid_size or 0.0) if method == "auto" else None
     if planar is not None:
         return planar
+    big = method == "arrangement" or (method == "auto" and e.shape[0] >= NODING_BELOW)
+    if big and grid_size is not None:
+        drawn = arrangement_faces(x, e, grid_size)
+        if drawn is not None:
+            return drawn
     lines = shapely.linestrings(x[e])
     advice = "" if grid_size is None else f" even on a grid of {grid_size:g}"
     try:
@@ -253,6 +290,35 @@ def faces(
         n_dangles=int(shapely.get_num_geometries(dangles)),
         n_cut_edges=int(shapely.get_num_geometries(cuts)),
         grid_size=None if grid_size is None else float(grid_size),
+    )
+
+
+def arrangement_faces(positions: np.ndarray, edges: np.ndarray, grid_size: float = GRID
+                      ) -> Faces | None:  # fmt: skip
+    """The bounded faces of any drawing, noded in numpy (:mod:`lmpnet.analysis.arrangement`).
+
+    Crossings, dangles, bridges, nested pieces and collapsed pieces are all handled; the
+    segments that come closer than ``4 grid_size`` other than at a shared node (and those
+    joined to them by crossings) are noded by shapely with the same grid. None when the result
+    fails its checks (then :func:`faces` nodes the whole drawing with shapely). ~20 s and
+    ~1 GB for a relaxed 1e6-node class IV network, where noding takes ~170 s and ~4 GB.
+    """
+    x, e = _check(positions, edges)
+    if e.shape[0] == 0:
+        return None
+    drawn = arrangement(x, e, grid_size)
+    if drawn is None:
+        return None
+    return Faces(
+        shapes=functools.partial(polygons, drawn),
+        areas=drawn.areas,
+        n_edges=int(e.shape[0]),
+        n_segments=int(drawn.u.shape[0]),
+        n_crossings=drawn.n_crossings,
+        n_dangles=drawn.n_dangles,
+        n_cut_edges=drawn.n_cut_edges,
+        grid_size=float(grid_size),
+        method="arrangement",
     )
 
 
@@ -297,33 +363,17 @@ def _plane(x: np.ndarray, e: np.ndarray) -> Faces | None:
     n, m = x.shape[0], e.shape[0]
     if m == 0:
         return None
-    origin = e.reshape(-1)  # half-edge 2b: e[b,0] -> e[b,1]; 2b + 1 the reverse
-    target = e[:, ::-1].reshape(-1)
-    d = x[target] - x[origin]
     pieces, _ = connected_components(
         coo_matrix((np.ones(m), (e[:, 0], e[:, 1])), shape=(n, n)), directed=False
     )
     if pieces != 1:
         return None  # not one connected drawing (isolated nodes included)
-    angle = np.arctan2(d[:, 1], d[:, 0])
-    order = np.lexsort((angle, origin))  # around each node, counterclockwise
-    o_sorted, a_sorted = origin[order], angle[order]
-    if np.any((o_sorted[1:] == o_sorted[:-1]) & (a_sorted[1:] == a_sorted[:-1])):
+    rotated = rotation(x, e[:, 0], e[:, 1])  # half-edge 2b: e[b,0] -> e[b,1]; 2b + 1 reverse
+    if rotated is None:
         return None  # two edges leave a node in the same direction: overlapping segments
-    start = np.searchsorted(o_sorted, np.arange(n))
-    count = np.bincount(o_sorted, minlength=n)
-    position = np.empty(2 * m, dtype=np.int64)
-    position[order] = np.arange(2 * m)
-    # The half-edge just clockwise of twin(h) around target(h): one step back, wrapping.
-    twin = np.arange(2 * m) ^ 1
-    p = position[twin]
-    node = origin[twin]
-    clockwise = start[node] + (p - start[node] - 1) % count[node]
-    following = order[clockwise]
-    _, face = connected_components(
-        coo_matrix((np.ones(2 * m), (np.arange(2 * m), following)), shape=(2 * m, 2 * m)),
-        directed=True, connection="strong",
-    )  # fmt: skip
+    origin, following = rotated
+    target = e[:, ::-1].reshape(-1)
+    face = orbits(following)
     n_faces = int(face.max()) + 1
     if n - m + n_faces != 2 or np.any(face[0::2] == face[1::2]):
         return None  # not genus 0, or a bridge / dangle (same face on both sides)
@@ -369,16 +419,5 @@ def _revisits(face: np.ndarray, origin: np.ndarray, n: int) -> bool:
 
 def _rings(x, origin, following, face, first, bounded) -> np.ndarray:
     """Polygons of the bounded faces, vertices in walk order (counterclockwise)."""
-    keep = np.flatnonzero(bounded)
-    size = np.bincount(face)
-    # Walk every face at once from its first half-edge: step s puts the s-th vertex in place.
-    rows = np.repeat(np.arange(len(keep)), size[keep])
-    offsets = np.concatenate([[0], np.cumsum(size[keep])[:-1]])
-    coords = np.empty((len(rows), 2))
-    h = first[keep]
-    live = np.arange(len(keep))
-    for step in range(int(size[keep].max()) if len(keep) else 0):
-        live = live[size[keep][live] > step]
-        coords[offsets[live] + step] = x[origin[h[live]]]
-        h[live] = following[h[live]]
+    coords, rows = walks(x, origin, following, face, first, np.flatnonzero(bounded))
     return shapely.polygons(shapely.linearrings(coords, indices=rows))
