@@ -10,6 +10,7 @@
   dump), for the same measures.
 """
 
+from lmpnet.analysis.affinity import nonaffinity, nonaffinity_bound
 from lmpnet.analysis.fits import (
     CRITERION,
     LAWS,
@@ -60,6 +61,8 @@ __all__ = [
     "fitted_params",
     "goodness_of_fit",
     "lattice_cell_area",
+    "nonaffinity",
+    "nonaffinity_bound",
     "pooled",
     "pore_areas",
     "qq",
