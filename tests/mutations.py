@@ -55,6 +55,7 @@ def _t(*ids: str) -> tuple[str, ...]:
 
 
 FITS, SHEAR, RELAX = "lmpnet/analysis/fits.py", "lmpnet/shear.py", "lmpnet/relaxation.py"
+GEOMETRY = "lmpnet/geometry.py"
 LAWS = "lmpnet/analysis/laws.py"
 SPRINGS, OUTPUT = "lmpnet/springs.py", "lmpnet/engines/lammps/output.py"
 LATTICES, STEPS = "lmpnet/generate/plane.py", "lmpnet/generate/steps.py"
@@ -112,27 +113,27 @@ MUTATIONS = (
     Mutation(
         "bond rows taken in dump order (no permutation)",
         OUTPUT,
-        "aligned[index] = table",
-        "aligned[:] = table",
+        "rows[index] = table",
+        "rows[:] = table",
         _t(ROWS),
     ),
     Mutation(
         "shear about y = 0 instead of y - y_c",
-        RELAX,
-        "out[:, 0] += gamma * (out[:, 1] - y_c)",
+        GEOMETRY,
+        "out[:, 0] += gamma * (out[:, 1] - centre_y(network))",
         "out[:, 0] += gamma * out[:, 1]",
         _t(OFF_CENTRE, "test_failure.py::test_affine_maps_are_about_the_cells_centre"),
     ),
     Mutation(
         "shear about the bottom of the cell, not its centre",
-        RELAX,
-        "y_c = 0.5 * (network.cell[1] + network.cell[network.dim + 1])",
-        "y_c = network.cell[1]",
+        GEOMETRY,
+        "return 0.5 * (network.cell[1] + network.cell[network.dim + 1])",
+        "return network.cell[1]",
         _t(OFF_CENTRE),
     ),
     Mutation(
         "stretch about y = 0 instead of the cell's centre",
-        FAILURE,
+        GEOMETRY,
         "out[:, 1] = y_c + (1.0 + strain) * (out[:, 1] - y_c)",
         "out[:, 1] = (1.0 + strain) * out[:, 1]",
         _t("test_failure.py::test_affine_maps_are_about_the_cells_centre"),
