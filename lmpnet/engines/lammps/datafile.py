@@ -41,6 +41,10 @@ __all__ = [
 
 INTERIOR_TYPE, HELD_TYPE = 1, 2
 
+ROWS_PER_CHUNK = 2048
+"""Rows formatted by one ``%`` in :func:`_rows`: the format string and its arguments stay small
+(at 3e5 bonds, one ``%`` over the whole section is 1.25x slower, measured)."""
+
 
 @dataclass(frozen=True, eq=False)
 class BondTypes:
@@ -100,6 +104,8 @@ def bond_types(springs: Springs, style: str, stiffness_bins: int | None = None) 
         raise ParameterError(f"bond_style = {style!r}; expected 'harmonic', 'class2' or 'table'")
     values = np.column_stack([springs.c2, springs.c4, springs.lt])
     if stiffness_bins is None:
+        if _one_per_edge(values):  # first use is edge order: type b + 1 is edge b's row
+            return BondTypes(style, np.arange(1, len(values) + 1), *values.T.copy())
         rows, of_edge = _unique_rows(values)
         of_edge, order = _first_use(of_edge.ravel(), len(rows))
         rows = rows[order]
@@ -133,6 +139,18 @@ def bond_types(springs: Springs, style: str, stiffness_bins: int | None = None) 
     return BondTypes(
         style, of_edge + 1, c2, c4, lt, max_relative_error=float(max(e.max() for e in errors))
     )
+
+
+def _one_per_edge(values: np.ndarray) -> bool:
+    """Whether every row of ``values (E, 3)`` is distinct, decided by one column that varies
+    while the others are constant (the usual case: every spring its own ``c2``); False when
+    that shortcut does not apply (then :func:`_unique_rows` decides)."""
+    if len(values) < 2:
+        return False
+    constant = np.all(values == values[:1], axis=0)
+    if constant.sum() != values.shape[1] - 1:
+        return False
+    return len(np.unique(values[:, int(np.argmin(constant))])) == len(values)
 
 
 def _unique_rows(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -172,14 +190,17 @@ def _first_use(of_edge: np.ndarray, n_types: int) -> tuple[np.ndarray, np.ndarra
 
 
 def _rows(array: np.ndarray, specs: list[str]) -> str:
-    """Format the rows of a 2D array, column ``j`` with the ``%`` format ``specs[j]``, in one
-    call (no loop). A column of exact zeros is written as the literal ``0`` (the same number,
-    parsed the same way, without a float conversion per row: e.g. zero rest lengths and ``z``).
+    """Format the rows of a 2D array, column ``j`` with the ``%`` format ``specs[j]``, one ``%``
+    per chunk of :data:`ROWS_PER_CHUNK` rows (no loop per row). A column of exact zeros is written
+    as the literal ``0`` (the same number, parsed the same way, without a float conversion per
+    row: e.g. zero rest lengths and ``z``).
     """
     zero = ~np.any(array != 0, axis=0)
     line = " ".join("0" if z else spec for spec, z in zip(specs, zero, strict=True)) + "\n"
     kept = array[:, ~zero]
-    return (line * len(array)) % tuple(kept.ravel().tolist())
+    step = ROWS_PER_CHUNK
+    return "".join((line * len(part)) % tuple(part.ravel().tolist())
+                   for part in (kept[s : s + step] for s in range(0, len(kept), step)))  # fmt: skip
 
 
 def periodic_box(network: Network) -> np.ndarray:

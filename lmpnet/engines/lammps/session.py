@@ -260,7 +260,9 @@ class Session:
         comm = parallel.world()
         if comm is not None:  # rank-local rows: every rank gets every row, rank by rank
             table = np.concatenate(comm.allgather(table))
-        if self.order is not None and np.array_equal(table[:, :2], self.order[1]):
+        if self.order is None:
+            self.order = _stored_order(self.network.edges)
+        if np.array_equal(table[:, :2], self.order[1]):
             aligned = np.empty_like(table)
             aligned[self.order[0]] = table
             return align_bonds(aligned, self.network.edges, dim, aligned=True)
@@ -370,8 +372,10 @@ class Session:
             if not np.isfinite(value).all():
                 raise self._error(f"LAMMPS returned non-finite {name}")
         r_max = self.written["table_max"]
+        if r_max is None:
+            return
         longest = self.network.lengths(positions).max()
-        if r_max is not None and longest >= r_max:
+        if longest >= r_max:
             raise self._error(f"a bond reached {longest:.6g} >= table_max {r_max:.6g}: LAMMPS "
                               "read past its table; raise table_max")  # fmt: skip
 
@@ -394,6 +398,15 @@ def _write_positions(path: Path, positions: np.ndarray) -> None:
             f"{bounds}ITEM: ATOMS id x y z\n")  # fmt: skip
     body = ("%d %.17g %.17g %.17g\n" * n) % tuple(rows.ravel().tolist())
     path.write_text(head + body)
+
+
+def _stored_order(edges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The row order one rank's ``compute bond/local`` gives a network read by ``read_data``
+    (``newton_bond on``: each bond kept by its first atom, atoms in ID order, a node's bonds in
+    file order): ``(index, ids)``, row ``r`` is edge ``index[r]`` with atom IDs ``ids[r]``.
+    A guess, used only when the rows' atom IDs equal ``ids`` (else they are matched by ID)."""
+    index = np.argsort(edges[:, 0], kind="stable")
+    return index, (edges[index] + 1).astype(float)
 
 
 def _local(values, columns: int) -> np.ndarray:
