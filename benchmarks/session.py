@@ -18,7 +18,12 @@ and the end. Reported: medians, and the ratios the issue names.
 Every timed call starts with the per-network caches empty (:func:`cold`; ``--warm`` keeps
 them: then the exact solve reuses its LU factor and is ~3x faster at 1e5 nodes).
 
-Usage: ``python benchmarks/session.py [--nodes 2900 99856] [--repeats 3] [--laws harmonic]``.
+With ``--profile``, the stages of one session's life at the exact start are also timed one by
+one (:func:`stages`: bond types, data file, instance, ``read_data``, the other set-up commands,
+``minimize``, read-back, ``clear``) against the whole harmonic-start call.
+
+Usage: ``python benchmarks/session.py [--nodes 2900 99856] [--repeats 3] [--laws harmonic]
+[--profile]``.
 Writes ``results/session.{json,md}``.
 """
 
@@ -32,6 +37,7 @@ for _name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 import argparse  # noqa: E402
 import sys  # noqa: E402
 import tempfile  # noqa: E402
+import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
@@ -111,6 +117,69 @@ def measure(nodes: int, law: str, repeats: int, warm: bool = False) -> dict:
     }  # fmt: skip
 
 
+def stages(nodes: int, repeats: int) -> dict[str, float]:
+    """CPU medians (s) of the stages of one session's life at the exact start, each run alone
+    (the session's own steps, one LAMMPS command block at a time), and of the whole call; the
+    rest of the call (the exact start itself, the checks, the per-bond rows) is the difference."""
+    from lmpnet.engines.lammps import session
+    from lmpnet.engines.lammps.datafile import bond_types, write_data
+    from lmpnet.engines.lammps.deck import Deck
+    from lmpnet.engines.lammps.options import LammpsOptions
+    from lmpnet.engines.lammps.relax_deck import DATA_FILE, minimize_blocks, setup_deck
+    from lmpnet.springs import Springs
+
+    net = network(nodes)
+    springs, opts = Springs.of(net, "harmonic"), LammpsOptions.from_kwargs({})
+    start = lmpnet.relax(net, "harmonic", "reference", strict=False).positions
+    runs: dict[str, list[float]] = {}
+
+    def tick(name: str, since: float) -> float:
+        runs.setdefault(name, []).append(time.process_time() - since)
+        return time.process_time()
+
+    for _ in range(repeats + 1):  # the first builds the instance that the others reuse
+        folder = Path(tempfile.mkdtemp(prefix="bench-"))
+        t = time.process_time()
+        types = bond_types(springs, "harmonic")
+        t = tick("bond types", t)
+        write_data(folder / DATA_FILE, net, start, types)
+        t = tick("data file (format, write)", t)
+        deck, _ = setup_deck(folder, net, springs, start, opts)
+        head, tail = deck.text.split("\nread_data ", 1)
+        read, rest = ("read_data " + tail).split("\n", 1)
+        t = time.process_time()
+        lmp = session._instance(folder)
+        t = tick("instance (the idle one, reused)", t)
+        for name, text in (("styles before read_data", head), ("read_data", read),
+                           ("groups, fixes, thermo", rest),
+                           ("minimize (one cg iteration)",
+                            minimize_blocks(Deck(), "relax", 1e-10, opts).text)):  # fmt: skip
+            lmp.commands_string(text)
+            t = tick(name, t)
+        lmp.gather_atoms("x", 1, 3)
+        t = tick("positions (gather_atoms)", t)
+        session._release(lmp, True)
+        tick("clear (kept for the next session)", t)
+    whole = []
+    for _ in range(repeats):
+        cold()
+        whole.append(timed(settings(net, "harmonic")["harmonic start"])[2])
+    out = {name: median(values[1:]) for name, values in runs.items()}
+    out["whole call (harmonic start)"] = median(whole)
+    return out
+
+
+def stages_text(nodes: int, medians: dict[str, float]) -> str:
+    whole = medians["whole call (harmonic start)"]
+    rest = whole - sum(v for k, v in medians.items() if k != "whole call (harmonic start)")
+    rows = [
+        [name, f"{1e3 * value:.1f}", f"{100 * value / whole:.0f} %"]
+        for name, value in {**medians, "rest (exact start, checks, rows)": rest}.items()
+    ]
+    return (f"\n### Where a harmonic start's CPU time goes, {nodes} nodes (`--profile`)\n\n"
+            + markdown_table(["stage", "CPU ms", "of the call"], rows) + "\n")  # fmt: skip
+
+
 RATIOS = [
     ("harmonic start / exact", "harmonic start", "exact"),
     ("harmonic start, files / exact", "harmonic start, files", "exact"),
@@ -146,14 +215,18 @@ def main(argv=None) -> None:
     parser.add_argument(
         "--warm", action="store_true", help="keep the per-network caches (default: cold)"
     )
+    parser.add_argument(
+        "--profile", action="store_true", help="also time the stages of a session (harmonic)"
+    )
     parser.add_argument("--out", type=Path, default=Path(__file__).resolve().parent / "results")
     args = parser.parse_args(argv)
     load = {"start": [round(v, 2) for v in os.getloadavg()]}
     records = [measure(n, law, args.repeats, args.warm) for n in args.nodes for law in args.laws]
+    profiles = {n: stages(n, args.repeats) for n in args.nodes} if args.profile else {}
     load["end"] = [round(v, 2) for v in os.getloadavg()]
     args.out.mkdir(parents=True, exist_ok=True)
-    save_json(args.out / "session.json", {"load": load, "records": records})
-    text = report(records, load)
+    save_json(args.out / "session.json", {"load": load, "records": records, "stages": profiles})
+    text = report(records, load) + "".join(stages_text(n, m) for n, m in profiles.items())
     (args.out / "session.md").write_text(text)
     print(text)
 
