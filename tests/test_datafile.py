@@ -7,6 +7,7 @@ float32: its positions are compared within float32 rounding, ``|x32 - x| <= 2**-
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 
 import numpy as np
@@ -82,6 +83,25 @@ def test_types_carry_exact_coefficients(networks, kind, law, style):
     # Class II has one stiffness per edge; the others one coefficient row for all edges.
     n_distinct = len(np.unique(springs.lammps_coefficients(style), axis=0))
     assert types.n_types == n_distinct
+
+
+@pytest.mark.parametrize(("law", "style"), EXACT)
+def test_one_type_per_edge_is_edge_order_and_one_repeat_shares(networks, law, style):
+    """Every class-II spring its own stiffness: type ``b + 1`` is edge ``b`` with its own bits;
+    two edges with the same stiffness share one type (the general grouping)."""
+    net = networks["II"]
+    springs = Springs.of(net, law)
+    assert len(np.unique(springs.c2)) == net.n_edges
+    types = bond_types(springs, style)
+    np.testing.assert_array_equal(types.of_edge, np.arange(1, net.n_edges + 1))
+    for name in ("c2", "c4", "lt"):
+        np.testing.assert_array_equal(getattr(types, name), getattr(springs, name))
+    c2, c4 = springs.c2.copy(), springs.c4.copy()
+    c2[7], c4[7] = c2[3], c4[3]
+    shared = bond_types(dataclasses.replace(springs, c2=c2, c4=c4), style)
+    assert shared.n_types == net.n_edges - 1 and shared.of_edge[7] == shared.of_edge[3]
+    np.testing.assert_array_equal(shared.c2[shared.of_edge - 1], c2)
+    np.testing.assert_array_equal(shared.c4[shared.of_edge - 1], c4)
 
 
 def _mixed_network() -> lmpnet.Network:

@@ -364,3 +364,37 @@ def test_a_session_is_closed_when_a_relaxation_fails():
         lmpnet.relax(net, "quartic", gamma=1.0, positions=relaxed.positions, bond_style="table",
                      table_max=float(net.lengths(relaxed.positions).max()) * 1.01)  # fmt: skip
     assert all(s.closed for s in sessions)
+
+
+def test_a_kept_instance_gives_the_bits_of_a_new_one():
+    # A session's instance, cleared at its end, serves the next session (one rank); the same
+    # bits as a new instance's. Its per-bond rows, aligned by LAMMPS's stored order, equal the
+    # same rows matched by atom ID.
+    from lammps import LMP_STYLE_LOCAL, LMP_TYPE_ARRAY
+
+    from lmpnet.engines.lammps import session
+    from lmpnet.engines.lammps.deck import Deck
+    from lmpnet.engines.lammps.options import LammpsOptions
+    from lmpnet.engines.lammps.output import align_bonds
+    from lmpnet.engines.lammps.relax_deck import axes
+
+    session._close_idle()
+    net, law = SESSION_CASES["2D quartic"][0](), "quartic"
+    fresh = lmpnet.relax(net, law)
+    assert len(session._IDLE) == 1
+    kept = session._IDLE[0]
+    again = lmpnet.relax(net, law)
+    assert len(session._IDLE) == 1 and session._IDLE[0] is kept
+    _same_bits(fresh, again)
+    opts = LammpsOptions.from_kwargs({})
+    with session.Session(net, Springs.of(net, law), again.positions, opts) as live:
+        assert live.lmp is kept
+        rows = live.bonds()
+        live.lmp.commands_string(Deck().add("bond_computes", label="t", vectors=axes("d", 2),
+                                            forces=axes("f", 2)).text)  # fmt: skip
+        table = np.column_stack([  # copied before the session ends
+            np.array(live.lmp.numpy.extract_compute(f"{c}_t", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY),
+                     dtype=float) for c in ("pair", "bond")])  # fmt: skip
+    by_id = align_bonds(table, net.edges, 2)
+    for name in rows:
+        np.testing.assert_array_equal(rows[name], by_id[name], err_msg=name)
