@@ -199,16 +199,7 @@ class Session:
         if self.closed:
             raise LammpsError("the LAMMPS session is closed")
         t = time.perf_counter()
-        start = np.asarray(start, dtype=float)
-        lengths = np.linalg.norm(self.springs.bond_vectors(start), axis=1)
-        if self.written["table_max"] is not None:
-            check_table_start(self.network, self.springs, start, lengths, True)
-        self._place(start)
-        reach = table_range(lengths)
-        if reach > self.cutoff:  # a strained start: more ghost atoms
-            self.cutoff = reach
-            self.steps.append(("cutoff", reach))
-            self._commands(f"comm_modify     cutoff {float(reach)!r}\n")
+        self._prepare(np.asarray(start, dtype=float))
         label = f"step{sum(s[0] == 'minimize' for s in self.steps) + 1}"
         text = minimize_blocks(Deck(), label, ftol, opts).text
         self.steps.append(("minimize", label, text, opts.per_bond))
@@ -309,6 +300,22 @@ class Session:
         return folder / DECK_FILE
 
     # -- internals -----------------------------------------------------------------------------
+
+    def _prepare(self, start: np.ndarray) -> None:
+        """Check ``start`` (tables), move the atoms there and widen the ghost cutoff if its
+        bonds need it; nothing to check for the data file's own start (:func:`setup_deck` did,
+        and set the cutoff from it)."""
+        if not self.steps and np.array_equal(start, self.states[0][1]):
+            return
+        lengths = np.linalg.norm(self.springs.bond_vectors(start), axis=1)
+        if self.written["table_max"] is not None:
+            check_table_start(self.network, self.springs, start, lengths, True)
+        self._place(start)
+        reach = table_range(lengths)
+        if reach > self.cutoff:  # a strained start: more ghost atoms
+            self.cutoff = reach
+            self.steps.append(("cutoff", reach))
+            self._commands(f"comm_modify     cutoff {float(reach)!r}\n")
 
     def _place(self, start: np.ndarray) -> None:
         """Move the atoms to ``start`` (every rank, by atom ID) and record how, for the deck."""
