@@ -26,6 +26,10 @@ Sessions are used through :func:`scope` (``with scope(): ...``): inside it, the 
 (same network object, springs and set-up options); outside, each relaxation has a session of
 its own (its recovery attempts share it). Periodic networks and runs with a ``workdir`` (whose
 every step keeps its own folder of files) use the files path of the engine instead.
+
+On one rank a closed session's ``lammps`` instance is not closed but cleared (``clear``) and
+kept for the next session (:func:`_instance`, :func:`_release`); an instance that raised a
+LAMMPS error is closed.
 """
 
 from __future__ import annotations
