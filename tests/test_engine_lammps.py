@@ -382,9 +382,9 @@ def test_a_kept_instance_gives_the_bits_of_a_new_one():
     net, law = SESSION_CASES["2D quartic"][0](), "quartic"
     fresh = lmpnet.relax(net, law)
     assert len(session._IDLE) == 1
-    kept = session._IDLE[0]
+    kept = session._IDLE[0][1]
     again = lmpnet.relax(net, law)
-    assert len(session._IDLE) == 1 and session._IDLE[0] is kept
+    assert len(session._IDLE) == 1 and session._IDLE[0][1] is kept
     _same_bits(fresh, again)
     opts = LammpsOptions.from_kwargs({})
     with session.Session(net, Springs.of(net, law), again.positions, opts) as live:

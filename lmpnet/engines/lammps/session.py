@@ -38,6 +38,7 @@ import atexit
 import contextlib
 import contextvars
 import ctypes
+import os
 import shutil
 import tempfile
 from collections.abc import Iterator
@@ -389,19 +390,24 @@ class Session:
                               "read past its table; raise table_max")  # fmt: skip
 
 
-_IDLE: list = []
-"""At most one cleared ``lammps`` instance, kept by :func:`_release` for the next session (one
-rank only): ``clear`` and two commands cost 0.6 ms, a new instance and its ``close`` 2.4 ms
-(measured). ``clear`` resets everything a deck sets; the variables ``dir`` and ``quote`` and
-the log file, which outlive it, are set again by :func:`_instance`."""
+_IDLE: list[tuple[int, object]] = []
+"""At most one ``(process id, cleared lammps instance)``, kept by :func:`_release` for the next
+session (one rank only): ``clear`` and two commands cost 0.6 ms, a new instance and its
+``close`` 2.4 ms (measured). ``clear`` resets everything a deck sets; the variables ``dir`` and
+``quote`` and the log file, which outlive it, are set again by :func:`_instance`."""
+
+_FORKED: list[tuple[int, object]] = []
+"""A forked process's copy of its parent's kept instance: never used, never closed."""
 
 
 def _instance(folder: Path):
     """A ``lammps`` instance logging to ``folder``'s log, with ``dir`` = ``folder``: the idle
     one when there is one, else a new one (``-var dir``, as ``lmp -var dir`` runs the deck)."""
     log = folder / LOG_FILE
+    if _IDLE and _IDLE[0][0] != os.getpid():  # a forked child: the parent's copy, kept
+        _FORKED.append(_IDLE.pop())  # alive and untouched (deleting it would close it)
     if _IDLE:
-        lmp = _IDLE.pop()
+        lmp = _IDLE.pop()[1]
         try:
             lmp.commands_string(f"log {_word(log)}\nvariable dir delete\n"
                                 f"variable dir index {_word(folder)}\n")  # fmt: skip
@@ -421,7 +427,7 @@ def _release(lmp, healthy: bool) -> None:
     if healthy and parallel.world() is None and not _IDLE:
         try:
             lmp.commands_string("clear\nlog none\n")
-            _IDLE.append(lmp)
+            _IDLE.append((os.getpid(), lmp))
             return
         except Exception:
             pass
@@ -432,8 +438,12 @@ def _release(lmp, healthy: bool) -> None:
 @atexit.register
 def _close_idle() -> None:
     while _IDLE:
+        kept = _IDLE.pop()
+        if kept[0] != os.getpid():
+            _FORKED.append(kept)
+            continue
         with contextlib.suppress(Exception):
-            _IDLE.pop().close()
+            kept[1].close()
 
 
 def _word(path: Path) -> str:
