@@ -26,13 +26,19 @@ Sessions are used through :func:`scope` (``with scope(): ...``): inside it, the 
 (same network object, springs and set-up options); outside, each relaxation has a session of
 its own (its recovery attempts share it). Periodic networks and runs with a ``workdir`` (whose
 every step keeps its own folder of files) use the files path of the engine instead.
+
+On one rank a closed session's ``lammps`` instance is not closed but cleared (``clear``) and
+kept for the next session (:func:`_instance`, :func:`_release`); an instance that raised a
+LAMMPS error is closed.
 """
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import contextvars
 import ctypes
+import os
 import shutil
 import tempfile
 from collections.abc import Iterator
@@ -142,11 +148,8 @@ class Session:
             self.current = self.states[0][1]
             self.order = None  # bond rows -> edges, found at the first read
             self.log_offset = 0
-            self.lmp = library.lammps_class()(
-                comm=parallel.world(),
-                cmdargs=["-screen", "none", "-log", str(self.folder / LOG_FILE), "-nocite",
-                         "-var", "dir", str(self.folder)],
-            )  # fmt: skip
+            self.healthy = True  # no LAMMPS error: the instance may serve the next session
+            self.lmp = _instance(self.folder)
             self._commands(self.setup_text)
         except BaseException:
             self.close()
@@ -163,8 +166,7 @@ class Session:
     def close(self) -> None:
         """Close the instance and remove the session's folder (idempotent)."""
         if self.lmp is not None:
-            with contextlib.suppress(Exception):
-                self.lmp.close()
+            _release(self.lmp, self.healthy)
             self.lmp = None
         if self.folder is not None:
             parallel.on_root(shutil.rmtree, self.folder, ignore_errors=True)
@@ -202,16 +204,7 @@ class Session:
         if self.closed:
             raise LammpsError("the LAMMPS session is closed")
         t = time.perf_counter()
-        start = np.asarray(start, dtype=float)
-        lengths = np.linalg.norm(self.springs.bond_vectors(start), axis=1)
-        if self.written["table_max"] is not None:
-            check_table_start(self.network, self.springs, start, lengths, True)
-        self._place(start)
-        reach = table_range(lengths)
-        if reach > self.cutoff:  # a strained start: more ghost atoms
-            self.cutoff = reach
-            self.steps.append(("cutoff", reach))
-            self._commands(f"comm_modify     cutoff {float(reach)!r}\n")
+        self._prepare(np.asarray(start, dtype=float))
         label = f"step{sum(s[0] == 'minimize' for s in self.steps) + 1}"
         text = minimize_blocks(Deck(), label, ftol, opts).text
         self.steps.append(("minimize", label, text, opts.per_bond))
@@ -260,7 +253,9 @@ class Session:
         comm = parallel.world()
         if comm is not None:  # rank-local rows: every rank gets every row, rank by rank
             table = np.concatenate(comm.allgather(table))
-        if self.order is not None and np.array_equal(table[:, :2], self.order[1]):
+        if self.order is None:
+            self.order = _stored_order(self.network.edges)
+        if np.array_equal(table[:, :2], self.order[1]):
             aligned = np.empty_like(table)
             aligned[self.order[0]] = table
             return align_bonds(aligned, self.network.edges, dim, aligned=True)
@@ -311,6 +306,22 @@ class Session:
 
     # -- internals -----------------------------------------------------------------------------
 
+    def _prepare(self, start: np.ndarray) -> None:
+        """Check ``start`` (tables), move the atoms there and widen the ghost cutoff if its
+        bonds need it; nothing to check for the data file's own start (:func:`setup_deck` did,
+        and set the cutoff from it)."""
+        if not self.steps and np.array_equal(start, self.states[0][1]):
+            return
+        lengths = np.linalg.norm(self.springs.bond_vectors(start), axis=1)
+        if self.written["table_max"] is not None:
+            check_table_start(self.network, self.springs, start, lengths, True)
+        self._place(start)
+        reach = table_range(lengths)
+        if reach > self.cutoff:  # a strained start: more ghost atoms
+            self.cutoff = reach
+            self.steps.append(("cutoff", reach))
+            self._commands(f"comm_modify     cutoff {float(reach)!r}\n")
+
     def _place(self, start: np.ndarray) -> None:
         """Move the atoms to ``start`` (every rank, by atom ID) and record how, for the deck."""
         if np.array_equal(start, self.current):
@@ -345,6 +356,7 @@ class Session:
         try:
             self.lmp.commands_string(text)
         except Exception as error:
+            self.healthy = False
             raise self._error(f"LAMMPS failed: {error}") from error
 
     def _new_log(self) -> str:
@@ -370,10 +382,74 @@ class Session:
             if not np.isfinite(value).all():
                 raise self._error(f"LAMMPS returned non-finite {name}")
         r_max = self.written["table_max"]
+        if r_max is None:
+            return
         longest = self.network.lengths(positions).max()
-        if r_max is not None and longest >= r_max:
+        if longest >= r_max:
             raise self._error(f"a bond reached {longest:.6g} >= table_max {r_max:.6g}: LAMMPS "
                               "read past its table; raise table_max")  # fmt: skip
+
+
+_IDLE: list[tuple[int, object]] = []
+"""At most one ``(process id, cleared lammps instance)``, kept by :func:`_release` for the next
+session (one rank only): ``clear`` and two commands cost 0.6 ms, a new instance and its
+``close`` 2.4 ms (measured). ``clear`` resets everything a deck sets; the variables ``dir`` and
+``quote`` and the log file, which outlive it, are set again by :func:`_instance`."""
+
+_FORKED: list[tuple[int, object]] = []
+"""A forked process's copy of its parent's kept instance: never used, never closed."""
+
+
+def _instance(folder: Path):
+    """A ``lammps`` instance logging to ``folder``'s log, with ``dir`` = ``folder``: the idle
+    one when there is one, else a new one (``-var dir``, as ``lmp -var dir`` runs the deck)."""
+    log = folder / LOG_FILE
+    if _IDLE and _IDLE[0][0] != os.getpid():  # a forked child: the parent's copy, kept
+        _FORKED.append(_IDLE.pop())  # alive and untouched (deleting it would close it)
+    if _IDLE:
+        lmp = _IDLE.pop()[1]
+        try:
+            lmp.commands_string(f"log {_word(log)}\nvariable dir delete\n"
+                                f"variable dir index {_word(folder)}\n")  # fmt: skip
+            return lmp
+        except Exception:
+            with contextlib.suppress(Exception):
+                lmp.close()
+    return library.lammps_class()(
+        comm=parallel.world(),
+        cmdargs=["-screen", "none", "-log", str(log), "-nocite", "-var", "dir", str(folder)],
+    )
+
+
+def _release(lmp, healthy: bool) -> None:
+    """Keep ``lmp`` cleared for the next session (healthy, one rank, none kept yet), else
+    close it."""
+    if healthy and parallel.world() is None and not _IDLE:
+        try:
+            lmp.commands_string("clear\nlog none\n")
+            _IDLE.append((os.getpid(), lmp))
+            return
+        except Exception:
+            pass
+    with contextlib.suppress(Exception):
+        lmp.close()
+
+
+@atexit.register
+def _close_idle() -> None:
+    while _IDLE:
+        kept = _IDLE.pop()
+        if kept[0] != os.getpid():
+            _FORKED.append(kept)
+            continue
+        with contextlib.suppress(Exception):
+            kept[1].close()
+
+
+def _word(path: Path) -> str:
+    """``path`` as one word of a LAMMPS command (double-quoted; :func:`setup_deck` refuses
+    folders with a double quote or a line break)."""
+    return f'"{path}"'
 
 
 def _keep_log(log: Path) -> str:
@@ -394,6 +470,15 @@ def _write_positions(path: Path, positions: np.ndarray) -> None:
             f"{bounds}ITEM: ATOMS id x y z\n")  # fmt: skip
     body = ("%d %.17g %.17g %.17g\n" * n) % tuple(rows.ravel().tolist())
     path.write_text(head + body)
+
+
+def _stored_order(edges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The row order one rank's ``compute bond/local`` gives a network read by ``read_data``
+    (``newton_bond on``: each bond kept by its first atom, atoms in ID order, a node's bonds in
+    file order): ``(index, ids)``, row ``r`` is edge ``index[r]`` with atom IDs ``ids[r]``.
+    A guess, used only when the rows' atom IDs equal ``ids`` (else they are matched by ID)."""
+    index = np.argsort(edges[:, 0], kind="stable")
+    return index, (edges[index] + 1).astype(float)
 
 
 def _local(values, columns: int) -> np.ndarray:
