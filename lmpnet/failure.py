@@ -274,19 +274,87 @@ def load_to_failure(
         return _load(relaxed, threshold, step, max_strain, mode, until, progress, options)
 
 
+@dataclass
+class _Loading:
+    """What a loading to failure carries from one increment to the next: the part still held
+    (``network``; None once every spring broke), its nodes and springs as indices of the intact
+    network, its current ``state``, and what broke or came off so far."""
+
+    network: Network | None
+    nodes: np.ndarray
+    springs: np.ndarray
+    state: Relaxed
+    margin: float = float("inf")
+    relaxations: int = 0
+    broken: dict = None
+    detached: list = None
+    detached_nodes: list = None
+
+    def __post_init__(self) -> None:
+        self.broken = {key: [] for key in ("edge", "strain", "round", "stretch")}
+        self.detached, self.detached_nodes = [], []
+
+    def relax(self, network, positions, options, name: str) -> None:
+        state = self.state
+        self.state = relax(network, state.law, state.engine, positions=positions,
+                           **step_options(options, name))  # fmt: skip
+        self.relaxations += 1
+
+
+def _increment(loading: _Loading, n: int, strain: float, step: float, mode: str, options):
+    """Increment ``n`` to ``strain``: the interior from the last state deformed by the
+    increment; the boundary at the affine image of where it is held (no drift from summed
+    increments)."""
+    network, before = loading.network, strain - step
+    increment = step if mode == "shear" else step / (1.0 + before)
+    x = affine_positions(network, loading.state.positions, mode, increment)
+    held = network.boundary
+    x[held] = affine_positions(network, network.start_positions[held], mode, strain)
+    loading.relax(network, x, options, f"increment-{n:04d}")
+
+
+def _avalanche(loading: _Loading, n: int, strain: float, threshold: float, options) -> None:
+    """Break every spring past ``threshold``, keep the held part, relax; again until none is
+    past it (or none is left: ``loading.network`` None)."""
+    round_ = 0
+    while True:
+        network, state = loading.network, loading.state
+        stretch = state.bond_lengths / network.l0
+        decided = _margin(state, stretch, threshold)  # NaN (unknown bound) stays NaN
+        margin = loading.margin
+        loading.margin = decided if np.isnan(decided) or np.isnan(margin) else min(margin, decided)
+        over = stretch > threshold
+        if not over.any():
+            return
+        round_ += 1
+        order = np.flatnonzero(over)
+        order = order[np.lexsort((order, -stretch[order]))]
+        for key, values in (("edge", loading.springs[order]), ("stretch", stretch[order]),
+                            ("strain", np.full(len(order), strain)),
+                            ("round", np.full(len(order), round_))):  # fmt: skip
+            loading.broken[key].append(values)
+        keep = ~over
+        if not keep.any():
+            loading.network = None
+            return
+        part, kept_nodes, kept_springs = _held_part(network, keep)
+        loading.detached.append(loading.springs[np.setdiff1d(np.flatnonzero(keep), kept_springs)])
+        lost_nodes = np.setdiff1d(np.arange(network.n_nodes), kept_nodes)
+        loading.detached_nodes.append(loading.nodes[lost_nodes])
+        loading.network = part
+        loading.nodes, loading.springs = loading.nodes[kept_nodes], loading.springs[kept_springs]
+        loading.relax(part, state.positions[kept_nodes], options,
+                      f"increment-{n:04d}-round-{round_}")  # fmt: skip
+
+
 def _load(relaxed, threshold, step, max_strain, mode, until, progress, options) -> Failure:
     """:func:`load_to_failure`'s increments and avalanche rounds (arguments checked)."""
-    intact, law, engine = relaxed.network, relaxed.law, relaxed.engine
-    network, nodes, springs = intact, np.arange(intact.n_nodes), np.arange(intact.n_edges)
-    state = relaxed
+    intact = relaxed.network
+    loading = _Loading(intact, np.arange(intact.n_nodes), np.arange(intact.n_edges), relaxed)
     n_steps = int(np.floor(max_strain / step + 1e-9))
     rows: dict[str, list] = {key: [] for key in ("strain", "stress", "peak", "error", "energy",
                                                  "n_springs", "spanning")}  # fmt: skip
-    broken: dict[str, list] = {key: [] for key in ("edge", "strain", "round", "stretch")}
-    detached, detached_nodes = [], []
-    margin, relaxations, lost = float("inf"), 0, None
-
-    component = COMPONENTS[mode]
+    lost, component = None, COMPONENTS[mode]
 
     def area_factor(strain):
         return 1.0 if mode == "shear" else 1.0 / (1.0 + strain)
@@ -294,51 +362,11 @@ def _load(relaxed, threshold, step, max_strain, mode, until, progress, options) 
     for n in tqdm(range(n_steps + 1), disable=not progress, desc="loading", unit="step"):
         strain = n * step
         if n:  # increment 0 is the relaxed state itself: springs already past break first
-            before = strain - step
-            # The interior starts from the last state deformed by the increment; the boundary is
-            # put at the affine image of where it is held (no drift from summed increments).
-            increment = step if mode == "shear" else step / (1.0 + before)
-            x = affine_positions(network, state.positions, mode, increment)
-            held = network.boundary
-            x[held] = affine_positions(network, network.start_positions[held], mode, strain)
-            state = relax(network, law, engine, positions=x,
-                          **step_options(options, f"increment-{n:04d}"))  # fmt: skip
-            relaxations += 1
-        peak = stress(state) * area_factor(strain)
-        round_ = 0
-        while True:
-            stretch = state.bond_lengths / network.l0
-            decided = _margin(state, stretch, threshold)  # NaN (unknown bound) stays NaN
-            margin = decided if np.isnan(decided) or np.isnan(margin) else min(margin, decided)
-            over = stretch > threshold
-            if not over.any():
-                break
-            round_ += 1
-            order = np.flatnonzero(over)
-            order = order[np.lexsort((order, -stretch[order]))]
-            broken["edge"].append(springs[order])
-            broken["stretch"].append(stretch[order])
-            broken["strain"].append(np.full(len(order), strain))
-            broken["round"].append(np.full(len(order), round_))
-            keep = ~over
-            if not keep.any():
-                network = None
-                break
-            part, kept_nodes, kept_springs = _held_part(network, keep)
-            gone = np.setdiff1d(np.flatnonzero(keep), kept_springs)
-            detached.append(springs[gone])
-            detached_nodes.append(nodes[np.setdiff1d(np.arange(network.n_nodes), kept_nodes)])
-            network, nodes, springs = part, nodes[kept_nodes], springs[kept_springs]
-            state = relax(
-                network,
-                law,
-                engine,
-                positions=state.positions[kept_nodes],
-                **step_options(options, f"increment-{n:04d}-round-{round_}"),
-            )
-            relaxations += 1
-        _row(rows, strain, peak, state, network, component, area_factor(strain))
-        if network is None:  # every spring broke: nothing is left, nothing is loaded
+            _increment(loading, n, strain, step, mode, options)
+        peak = stress(loading.state) * area_factor(strain)
+        _avalanche(loading, n, strain, threshold, options)
+        _row(rows, strain, peak, loading.state, loading.network, component, area_factor(strain))
+        if loading.network is None:  # every spring broke: nothing is left, nothing is loaded
             lost = strain if lost is None else lost
             break
         if lost is None and not rows["spanning"][-1]:
@@ -346,8 +374,9 @@ def _load(relaxed, threshold, step, max_strain, mode, until, progress, options) 
             if until == "rigidity":
                 break
 
-    return _failure(relaxed, mode, threshold, rows, broken, (detached, detached_nodes),
-                    lost, margin, relaxations, state)  # fmt: skip
+    gone = (loading.detached, loading.detached_nodes)
+    return _failure(relaxed, mode, threshold, rows, loading.broken, gone, lost, loading.margin,
+                    loading.relaxations, loading.state)  # fmt: skip
 
 
 def _row(rows: dict, strain, peak, state, network, component, area_factor: float) -> None:
