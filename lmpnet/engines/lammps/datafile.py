@@ -234,6 +234,41 @@ def check_closest_images(network: Network, positions: np.ndarray) -> None:
         )
 
 
+def _box_lines(network: Network, x: np.ndarray) -> list[str]:
+    """The data file's box: the periodic cell with its tilt, or the bounding box of ``x``
+    padded by one length unit (shrink-wrapped in the deck)."""
+    if network.periodic:
+        lo, hi = np.array(network.cell[:2]), np.array(network.cell[2:])
+        return [f"{lo[0]:.17g} {hi[0]:.17g} xlo xhi", f"{lo[1]:.17g} {hi[1]:.17g} ylo yhi",
+                "-0.5 0.5 zlo zhi", f"{periodic_box(network)[1, 0]:.17g} 0 0 xy xz yz"]  # fmt: skip
+    lo, hi = x.min(axis=0) - 1.0, x.max(axis=0) + 1.0
+    return [f"{lo[0]:.17g} {hi[0]:.17g} xlo xhi", f"{lo[1]:.17g} {hi[1]:.17g} ylo yhi",
+            f"{lo[2]:.17g} {hi[2]:.17g} zlo zhi" if network.dim == 3
+            else "-0.5 0.5 zlo zhi"]  # fmt: skip
+
+
+def _header(network: Network, types, title: str, box, bending, n_angle_types: int) -> list[str]:
+    """The data file's header: counts, types, box and masses."""
+    return [
+        f"# {title} (lmpnet: kind {network.kind}, seed {network.seed})",
+        "",
+        f"{network.n_nodes} atoms",
+        f"{network.n_edges} bonds",
+        *([] if bending is None else [f"{bending.n_angles} angles"]),
+        "2 atom types",
+        f"{types.n_types} bond types",
+        *([] if bending is None else [f"{n_angle_types} angle types"]),
+        "",
+        *box,
+        "",
+        "Masses",
+        "",
+        f"{INTERIOR_TYPE} 1",
+        f"{HELD_TYPE} 1",
+        "",
+    ]
+
+
 def write_data(
     path: str | Path,
     network: Network,
@@ -245,8 +280,7 @@ def write_data(
 
     The box is the bounding box of ``positions`` padded by one length unit; the input deck uses
     shrink-wrapped ``s s p`` boundaries (3D: ``s s s``), so LAMMPS resets it and no atom can
-    leave it. A
-    periodic network's box is its cell with its tilt (:func:`periodic_box`; LAMMPS wraps the
+    leave it. A periodic network's box is its cell with its tilt (:func:`periodic_box`; LAMMPS wraps the
     atoms into it and computes each bond between the closest images).
     ``Bond Coeffs`` are written for the harmonic and class2 styles (``bond_style`` must then come
     before ``read_data`` in the deck); table coefficients go in the deck. A network with angles
@@ -257,38 +291,9 @@ def write_data(
     bending = Bending.of(network)
     x = network.check_positions(positions)
     n, e = network.n_nodes, network.n_edges
-    if network.periodic:
-        lo, hi = np.array(network.cell[:2]), np.array(network.cell[2:])
-        box = [f"{lo[0]:.17g} {hi[0]:.17g} xlo xhi", f"{lo[1]:.17g} {hi[1]:.17g} ylo yhi",
-               "-0.5 0.5 zlo zhi", f"{periodic_box(network)[1, 0]:.17g} 0 0 xy xz yz"]  # fmt: skip
-    else:
-        lo, hi = x.min(axis=0) - 1.0, x.max(axis=0) + 1.0
-        box = [f"{lo[0]:.17g} {hi[0]:.17g} xlo xhi", f"{lo[1]:.17g} {hi[1]:.17g} ylo yhi",
-               f"{lo[2]:.17g} {hi[2]:.17g} zlo zhi" if network.dim == 3
-               else "-0.5 0.5 zlo zhi"]  # fmt: skip
-    atom_type = np.where(network.boundary, HELD_TYPE, INTERIOR_TYPE)
-    ids = np.arange(1, n + 1)
-    atoms = np.column_stack([ids, np.ones(n, dtype=np.int64), atom_type]).astype(np.int64)
-    if bending is not None:
-        of_angle, angle_coeffs = angle_types(bending)
-    header = [
-        f"# {title} (lmpnet: kind {network.kind}, seed {network.seed})",
-        "",
-        f"{n} atoms",
-        f"{e} bonds",
-        *([] if bending is None else [f"{bending.n_angles} angles"]),
-        "2 atom types",
-        f"{types.n_types} bond types",
-        *([] if bending is None else [f"{len(angle_coeffs)} angle types"]),
-        "",
-        *box,
-        "",
-        "Masses",
-        "",
-        f"{INTERIOR_TYPE} 1",
-        f"{HELD_TYPE} 1",
-        "",
-    ]
+    box = _box_lines(network, x)
+    of_angle, angle_coeffs = angle_types(bending) if bending is not None else (None, ())
+    header = _header(network, types, title, box, bending, len(angle_coeffs))
     with open(path, "w") as out:
         out.write("\n".join(header))
         if types.style != "table":
@@ -301,8 +306,10 @@ def write_data(
             out.write("\nAngle Coeffs # harmonic\n\n")
             out.write(_rows(table, ["%d", "%.17g", "%.17g"]))
         out.write(f"\nAtoms # {'bond' if bending is None else 'angle'}\n\n")
+        atom_type = np.where(network.boundary, HELD_TYPE, INTERIOR_TYPE)
+        atoms = np.column_stack([np.arange(1, n + 1), np.ones(n, dtype=np.int64), atom_type])
         z = () if network.dim == 3 else (np.zeros(n),)  # 2D: z = 0
-        atom_rows = np.column_stack([atoms.astype(float), x, *z])
+        atom_rows = np.column_stack([atoms.astype(np.int64).astype(float), x, *z])
         out.write(_rows(atom_rows, ["%d", "%d", "%d", "%.17g", "%.17g", "%.17g"]))
         out.write("\nBonds\n\n")
         bonds = np.column_stack([np.arange(1, e + 1), types.of_edge, network.edges + 1])
