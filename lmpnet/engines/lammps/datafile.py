@@ -280,8 +280,8 @@ def write_data(
 
     The box is the bounding box of ``positions`` padded by one length unit; the input deck uses
     shrink-wrapped ``s s p`` boundaries (3D: ``s s s``), so LAMMPS resets it and no atom can
-    leave it. A periodic network's box is its cell with its tilt (:func:`periodic_box`; LAMMPS wraps the
-    atoms into it and computes each bond between the closest images).
+    leave it. A periodic network's box is its cell with its tilt (:func:`periodic_box`; LAMMPS
+    wraps the atoms into it and computes each bond between the closest images).
     ``Bond Coeffs`` are written for the harmonic and class2 styles (``bond_style`` must then come
     before ``read_data`` in the deck); table coefficients go in the deck. A network with angles
     adds ``Angle Coeffs`` and ``Angles`` (module docstring; ``angle_style harmonic`` before
