@@ -81,10 +81,12 @@ def check_integer(name: str, value, lo: int) -> int:
     return int(value)
 
 
-def check_choice(name: str, value, allowed: Sequence[str]):
-    """``value`` if it is one of ``allowed``; else ``"name = value; expected one of a, b"``."""
+def check_choice(name: str, value, allowed: Sequence[str], quote: bool = False):
+    """``value`` if it is one of ``allowed``; else ``"name = value; expected one of a, b"``
+    (``quote``: ``'a', 'b'``, as for an engine option a scene's ``[engine]`` also takes)."""
     if not isinstance(value, str) or value not in allowed:
-        raise ParameterError(f"{name} = {value!r}; expected one of {', '.join(allowed)}")
+        names = quoted(allowed) if quote else ", ".join(allowed)
+        raise ParameterError(f"{name} = {value!r}; expected one of {names}")
     return value
 
 

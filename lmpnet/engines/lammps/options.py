@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from lmpnet.budget import table_points_check
-from lmpnet.checks import check_integer, check_number, quoted
+from lmpnet.checks import check_choice, check_integer, check_number
 from lmpnet.errors import ParameterError
 from lmpnet.springs import LAMMPS_STYLES
 
@@ -82,8 +82,8 @@ class LammpsOptions:
     timeout: float | None = None
 
     def __post_init__(self) -> None:
-        _one_of("min_style", self.min_style, MIN_STYLES)
-        _one_of("line", self.line, LINE_SEARCHES)
+        check_choice("min_style", self.min_style, MIN_STYLES, quote=True)
+        check_choice("line", self.line, LINE_SEARCHES, quote=True)
         check_number("etol", self.etol, lo=0.0)
         check_number("dmax", self.dmax, lo=0.0, lo_open=True)
         check_number("timestep", self.timestep, lo=0.0, lo_open=True)
@@ -117,7 +117,7 @@ class LammpsOptions:
         allowed = LAMMPS_STYLES[law]
         if self.bond_style is None:
             return allowed[0]
-        return _one_of(f"bond_style (for the {law} law)", self.bond_style, allowed)
+        return check_choice(f"bond_style (for the {law} law)", self.bond_style, allowed, quote=True)
 
 
 def first_attempt(opts: LammpsOptions) -> LammpsOptions:
@@ -127,11 +127,3 @@ def first_attempt(opts: LammpsOptions) -> LammpsOptions:
     cap = min(opts.maxeval, opts.attempt_maxeval) if opts.recover else opts.maxeval
     maxiter = min(opts.maxiter, cap) if opts.min_style in DAMPED else opts.maxiter
     return dataclasses.replace(opts, maxeval=cap, maxiter=maxiter)
-
-
-def _one_of(name: str, value, allowed) -> str:
-    """``value`` if it is one of ``allowed``; the message quotes the names, as a scene's
-    ``[engine]`` errors do (``lmpnet.checks.quoted``)."""
-    if not isinstance(value, str) or value not in allowed:
-        raise ParameterError(f"{name} = {value!r}; expected one of {quoted(allowed)}")
-    return value
