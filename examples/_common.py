@@ -25,7 +25,6 @@ from pathlib import Path
 from typing import Any
 
 import matplotlib
-import tomllib
 
 matplotlib.use("Agg")
 
@@ -168,11 +167,10 @@ def realize(text: str, seed: int) -> dict[str, Any]:
 def with_options(args: argparse.Namespace, scene: Scene) -> Scene:
     """``scene`` (one point, no sweep) with the command-line options: ``network.seed``,
     ``network.realizations`` and, with ``--quick``, the class's :data:`QUICK_SIZE`."""
-    data = tomllib.loads(scene.to_toml())
-    data["network"].update(seed=args.seed, realizations=args.realizations)
+    settings = {"network.seed": args.seed, "network.realizations": args.realizations}
     if args.quick:
-        data["network"].update(QUICK_SIZE[scene.network.kind])
-    return Scene.from_dict(data, name=scene.name)
+        settings.update({f"network.{k}": v for k, v in QUICK_SIZE[scene.network.kind].items()})
+    return scene.with_settings(settings)
 
 
 def study(args: argparse.Namespace, *names: str) -> dict[str, list[Point]]:

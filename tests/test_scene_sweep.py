@@ -438,3 +438,18 @@ def test_a_sweep_over_the_class_writes_back_without_one_class_defaults():
     assert again == scene
     assert [p.scene.network.kind for p in again.points] == ["I", "IV"]
     assert "nx" not in scene.to_dict()["network"]
+
+
+def test_with_settings_changes_keys_and_checks_them():
+    scene = load_scene("fig4b_qq_lengths_class3")
+    small = scene.with_settings({"network.realizations": 2, "network.nx": 12, "network.ny": 14})
+    assert small.is_sweep and len(small.points) == len(scene.points)
+    assert all(p.scene.network.params["nx"] == 12 for p in small.points)
+    assert small.network.realizations == 2 and small.name == scene.name
+    assert [p.setting for p in small.points] == [p.setting for p in scene.points]
+    with pytest.raises(ParameterError, match=r"network\.nx = 1\.5: expected an integer"):
+        scene.with_settings({"network.nx": 1.5})
+    with pytest.raises(ParameterError, match="swept in \\[sweep\\]"):
+        scene.with_settings({"network.delete_fraction": 0.1})
+    with pytest.raises(ParameterError, match="expected a dotted key"):
+        scene.with_settings({"realizations": 2})

@@ -18,6 +18,11 @@ from typing import Any
 
 import numpy as np
 
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python < 3.11
+    import tomli as tomllib
+
 from lmpnet.budget import check_memory, network_size
 from lmpnet.checks import quoted, toml_value
 from lmpnet.engines.lammps.tables import MAX_TABLE_TYPES, check_table_types
@@ -240,6 +245,24 @@ class Scene:
             lines += [f"[{section}]", *(f"{json.dumps(k) if '.' in k else k} = {toml_value(v)}"
                                         for k, v in table.items()), ""]  # fmt: skip
         return "\n".join(lines + self._extra_toml())
+
+    def with_settings(self, settings: Mapping[str, Any]) -> Scene:
+        """This scene with ``settings`` changed, checked as a scene of its own (a sweep's points
+        are derived again): dotted keys as ``[sweep]`` has them, e.g.
+        ``scene.with_settings({"network.seed": 3, "network.realizations": 2})``.
+
+        Raises:
+            ParameterError: a key that is not ``section.name``, or a value the schema refuses
+                (naming the key), or a key a sweep sweeps.
+        """
+        data = tomllib.loads(self.to_toml())
+        for key, value in settings.items():
+            section, dot, name = str(key).partition(".")
+            if not (dot and section and name):
+                raise ParameterError(f"setting {key!r}: expected a dotted key such as "
+                                     "'network.seed'")  # fmt: skip
+            data.setdefault(section, {})[name] = list(value) if isinstance(value, tuple) else value
+        return Scene.from_dict(data, name=self.name)
 
 
 
