@@ -453,3 +453,14 @@ def test_with_settings_changes_keys_and_checks_them():
         scene.with_settings({"network.delete_fraction": 0.1})
     with pytest.raises(ParameterError, match="expected a dotted key"):
         scene.with_settings({"realizations": 2})
+
+
+def test_a_sweep_realizations_key_names_its_point():
+    from lmpnet.run.realization import point_key, point_scene
+
+    scene = load_scene(SWEEP)
+    for point in scene.points:
+        assert point_scene(scene, point_key(point, 7)) == point.scene
+    assert point_key(scene.points[3], 7) == "p003_seed_00007"
+    with pytest.raises(KeyError, match="names no point"):
+        point_scene(scene, "p099_seed_00000")

@@ -16,11 +16,11 @@ import numpy as np
 from lmpnet import analysis, plot
 from lmpnet.errors import ParameterError
 from lmpnet.records import stage_network
-from lmpnet.run.realization import aggregate_scalars, read_results, scene_of
+from lmpnet.run.realization import aggregate_scalars, point_key, read_results, scene_of
 from lmpnet.run.summary import HEADLINE
 from lmpnet.scene import MEASURES, Scene
 from lmpnet.scene.measures import Figure
-from lmpnet.store import Store, realization_key
+from lmpnet.store import Store
 
 __all__ = ["FIGURES", "Drawing", "draw_figures"]
 
@@ -174,7 +174,7 @@ def _sweep_rows(store: Store, scene: Scene) -> list[tuple]:
     """``(point, scalars, seeds that succeeded, seeds that failed)`` of each point."""
     done, rows = store.done(), []
     for point in scene.points:
-        keys = [f"{point.name}_{realization_key(seed)}" for seed in scene.seeds]
+        keys = [point_key(point, seed) for seed in scene.seeds]
         ok = [key for key in keys if key in done]
         failed = [seed for seed, key in zip(scene.seeds, keys, strict=True) if key not in done]
         scalars = aggregate_scalars(read_results(store, ok)) if ok else {}

@@ -16,12 +16,12 @@ from typing import Any
 import numpy as np
 
 from lmpnet.errors import ConvergenceError
-from lmpnet.scene import Scene, load_scene, plan, run_realization
+from lmpnet.scene import Scene, SweepPoint, load_scene, plan, run_realization
 from lmpnet.scheduler import failure_info
 from lmpnet.store import Realization, Store, realization_key
 
-__all__ = ["Task", "aggregate_scalars", "read_realization", "read_results",
-           "realization_scalars", "realize", "scene_of", "tasks"]  # fmt: skip
+__all__ = ["Task", "aggregate_scalars", "point_key", "point_scene", "read_realization",
+           "read_results", "realization_scalars", "realize", "scene_of", "tasks"]  # fmt: skip
 
 Task = tuple[str, str, int]
 """One realization to compute: ``(key, scene text, seed)``; its outcome comes back by key."""
@@ -55,12 +55,29 @@ def realize(text: str, seed: int) -> tuple[str, dict[str, Any], float]:
         return "failed", info, time.perf_counter() - t
 
 
+def point_key(point: SweepPoint, seed: int) -> str:
+    """The store key of a sweep point's realization: ``p003_seed_00007``."""
+    return f"{point.name}_{realization_key(seed)}"
+
+
+def point_scene(scene: Scene, key: str) -> Scene:
+    """The scene a realization ``key`` of ``scene``'s store ran: a sweep's point's (by the
+    key's ``pNNN`` prefix, :func:`point_key`), else ``scene`` itself."""
+    if not scene.is_sweep:
+        return scene
+    name = key.partition("_")[0]
+    for point in scene.points:
+        if point.name == name:
+            return point.scene
+    raise KeyError(f"{key!r} names no point of the sweep ({len(scene.points)} points)")
+
+
 def tasks(scene: Scene, text: str) -> list[Task]:
     """Every realization of ``scene`` as ``(key, text, seed)``: by seed, or by point and seed
     (a sweep: ``p000_seed_00000``, each point's own scene text)."""
     if not scene.is_sweep:
         return [(realization_key(seed), text, seed) for seed in scene.seeds]
-    return [(f"{point.name}_{realization_key(seed)}", point.scene.to_toml(), seed)
+    return [(point_key(point, seed), point.scene.to_toml(), seed)
             for point in scene.points for seed in scene.seeds]  # fmt: skip
 
 
@@ -73,10 +90,8 @@ def read_realization(store: Store, key: str) -> Realization:
     """
     realization = store.read_realization(key)
     try:
-        scene = scene_of(store.scene_text)
-        if scene.is_sweep:
-            scene = scene.points[int(key[1:4])].scene
-    except (ValueError, IndexError, OSError):
+        scene = point_scene(scene_of(store.scene_text), key)
+    except (ValueError, KeyError, OSError):
         return realization
     setting = {"law": scene.law.name, "engine": scene.engine.name, "ftol": scene.engine.ftol}
     return replace(realization, relax_setting=setting)

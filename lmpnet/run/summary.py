@@ -15,9 +15,9 @@ import numpy as np
 
 from lmpnet import analysis
 from lmpnet.errors import ParameterError
-from lmpnet.run.realization import Task, aggregate_scalars, read_results
+from lmpnet.run.realization import Task, aggregate_scalars, point_key, read_results
 from lmpnet.scene import MEASURES, Plan, Scene, plan
-from lmpnet.store import Store, realization_key
+from lmpnet.store import Store
 
 __all__ = ["HEADLINE", "summarize", "summarize_sweep", "summary_lines", "sweep_lines"]
 
@@ -129,7 +129,7 @@ def summarize_sweep(scene: Scene, store: Store) -> dict[str, Any] | None:
     done = store.done()
     points: dict[str, Any] = {}
     for point in scene.points:
-        keys = {seed: f"{point.name}_{realization_key(seed)}" for seed in scene.seeds}
+        keys = {seed: point_key(point, seed) for seed in scene.seeds}
         ok = [keys[s] for s in scene.seeds if keys[s] in done]
         failed = [s for s in scene.seeds if keys[s] not in done]
         entry: dict[str, Any] = {"setting": dict(point.setting), "seeds": len(ok),
