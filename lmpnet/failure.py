@@ -37,7 +37,7 @@ length is within ``2 delta``). A certified run breaks exactly the springs an exa
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
@@ -286,13 +286,10 @@ class _Loading:
     state: Relaxed
     margin: float = float("inf")
     relaxations: int = 0
-    broken: dict = None
-    detached: list = None
-    detached_nodes: list = None
-
-    def __post_init__(self) -> None:
-        self.broken = {key: [] for key in ("edge", "strain", "round", "stretch")}
-        self.detached, self.detached_nodes = [], []
+    broken: dict = field(init=False, default_factory=lambda: {
+        key: [] for key in ("edge", "strain", "round", "stretch")})  # fmt: skip
+    detached: list = field(init=False, default_factory=list)
+    detached_nodes: list = field(init=False, default_factory=list)
 
     def relax(self, network, positions, options, name: str) -> None:
         state = self.state
