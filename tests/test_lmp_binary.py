@@ -198,20 +198,41 @@ def _session_sequence(law: str, network: lmpnet.Network, folder):
     return [modulus.relaxed, *modulus.sheared, first, second]
 
 
+def _replayed_bit_for_bit(folder, network, states) -> None:
+    """``lmp -in relax.lmp`` in ``folder`` dumps every state's positions and per-bond rows."""
+    _run([*library.lmp_command(), "-in", "relax.lmp"], cwd=folder)
+    for n, state in enumerate(states, 1):
+        atoms = read_atoms(folder / f"step{n}.atoms", network.n_nodes)
+        bonds = read_bonds(folder / f"step{n}.bonds", network.edges)
+        np.testing.assert_array_equal(atoms["positions"], state.positions)
+        np.testing.assert_array_equal(bonds["tensions"], state.bond_forces)
+        np.testing.assert_array_equal(bonds["force_vectors"], state.extras["force_vectors"])
+
+
+REPLAYED = {
+    "held": lambda: lmpnet.make_network("II", seed=2, nx=14, ny=14),
+    # Periodic: each shear tilts the cell (change_box) and sets the unwrapped positions; class
+    # IV's atoms cross the cell's sides (image flags other than 0).
+    "periodic II": lambda: lmpnet.make_network("II", seed=2, nx=14, ny=14, periodic=True),
+    "periodic IV": lambda: lmpnet.make_network("IV", seed=2, n_nodes=200, side=13.0,
+                                               periodic=True),
+}  # fmt: skip
+
+
 @pytest.mark.parametrize("law", ["harmonic", "quartic"])
-def test_lmp_replays_a_session_bit_for_bit(law, tmp_path):
+@pytest.mark.parametrize("case", REPLAYED)
+def test_lmp_replays_a_session_bit_for_bit(case, law, tmp_path):
     # The session moved the atoms in memory; its deck says how (set from fix store/state, the
-    # shear formula): lmp -in of it reaches the same bits at every step.
-    network = lmpnet.make_network("II", seed=2, nx=14, ny=14)
+    # shear formula, a periodic cell's tilt and remap): lmp -in of it reaches the same bits at
+    # every step.
+    network = REPLAYED[case]()
     states = _session_sequence(law, network, tmp_path)
     deck = (tmp_path / "relax.lmp").read_text()
     assert "fix             step1 all store/state" in deck and deck.count("set             ") >= 3
-    _run([*library.lmp_command(), "-in", "relax.lmp"], cwd=tmp_path)
-    for n, state in enumerate(states, 1):
-        atoms = read_atoms(tmp_path / f"step{n}.atoms", network.n_nodes)
-        bonds = read_bonds(tmp_path / f"step{n}.bonds", network.edges)
-        np.testing.assert_array_equal(atoms["positions"], state.positions)
-        np.testing.assert_array_equal(bonds["tensions"], state.bond_forces)
+    if network.periodic:
+        assert deck.count("change_box      all xy final") == 4  # +g, -g, +0.01, +0.01 more
+        assert states[-1].network.tilt == pytest.approx(0.02 * network.box[1, 1], rel=1e-12)
+    _replayed_bit_for_bit(tmp_path, network, states)
 
 
 @pytest.mark.mpi

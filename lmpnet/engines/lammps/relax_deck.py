@@ -31,7 +31,8 @@ from lmpnet.version import __version__
 
 __all__ = [
     "DATA_FILE", "DECK_FILE", "LOG_FILE", "TABLE_FILE", "check_table_start", "minimize_blocks",
-    "output_blocks", "setup_deck", "write_relax_deck",
+    "output_blocks", "restore_blocks", "rewrap_blocks", "setup_deck", "shear_blocks",
+    "state_coordinates", "tilt_blocks", "write_relax_deck",
 ]  # fmt: skip
 
 DATA_FILE, TABLE_FILE, DECK_FILE, LOG_FILE = (
@@ -52,6 +53,15 @@ THERMO = {
 def axes(prefix: str, dim: int) -> tuple[str, ...]:
     """``prefix`` + each axis name: ``axes("f", 2) == ("fx", "fy")``."""
     return tuple(prefix + a for a in "xyz"[:dim])
+
+
+def state_coordinates(network: Network) -> tuple[str, ...]:
+    """The coordinates a deck keeps of a state (``fix store/state``): ``x y [z]``, or for a
+    periodic cell the unwrapped ``xu yu`` (the wrapped ``x`` jump by a cell vector where an
+    atom crosses the cell's side; lmpnet's positions are the unwrapped ones)."""
+    if network.periodic:
+        return tuple(a + "u" for a in "xyz"[: network.dim])
+    return axes("", network.dim)
 
 
 def _check_folder_and_angles(folder: Path, network: Network, springs: Springs) -> None:
@@ -213,14 +223,41 @@ def write_relax_deck(
     return written
 
 
-def shear_blocks(deck: Deck, label: str, gamma: float, y_c: float, dim: int, origin) -> Deck:
+def shear_blocks(
+    deck: Deck, label: str, gamma: float, y_c: float, dim: int, origin, periodic: bool = False
+) -> Deck:
     """Add ``x += gamma (y - y_c)`` of every atom, from the state kept by ``fix ORIGIN
     store/state 0 x y [z]`` (its other coordinates restored too), or from the atoms' current
-    positions (``origin=None``)."""
+    positions (``origin=None``). A ``periodic`` cell's states are unwrapped (``xu yu``, so an
+    ``origin`` is needed) and the atoms are remapped into the cell after (:func:`rewrap_blocks`)."""
+    if periodic and not origin:
+        raise ParameterError("a periodic cell's shear starts from a kept (unwrapped) state")
     x, y = (f"f_{origin}[1]", f"f_{origin}[2]") if origin else ("x", "y")
     deck.add("shear", label=label, gamma=float(gamma), y_c=float(y_c), x=x, y=y,
              origin=origin or "previous")  # fmt: skip
     if origin:
         for i, axis in enumerate("yz"[: dim - 1], 2):
             deck.add("restore", label=label, axis=axis, source=f"f_{origin}[{i}]")
+    if periodic:
+        rewrap_blocks(deck)
     return deck
+
+
+def restore_blocks(deck: Deck, label: str, origin: str, dim: int, periodic: bool) -> Deck:
+    """Add the move of every atom back to the state kept by ``fix ORIGIN store/state``."""
+    for i, axis in enumerate("xyz"[:dim], 1):
+        deck.add("restore", label=label, axis=axis, source=f"f_{origin}[{i}]")
+    if periodic:
+        rewrap_blocks(deck)
+    return deck
+
+
+def rewrap_blocks(deck: Deck) -> Deck:
+    """Add image flags 0 and one remap of every atom into the periodic cell: what ``read_data``
+    does to a data file's positions, after the positions were set to unwrapped values."""
+    return deck.add("rewrap")
+
+
+def tilt_blocks(deck: Deck, tilt: float) -> Deck:
+    """Add ``change_box all xy final TILT units box`` (the atoms are placed after it)."""
+    return deck.add("tilt", tilt=float(tilt))
