@@ -236,8 +236,9 @@ def test_lmp_replays_a_session_bit_for_bit(case, law, tmp_path):
 
 
 @pytest.mark.mpi
-def test_mpiexec_replays_a_session_within_the_error_bounds(tmp_path):
-    network = lmpnet.make_network("II", seed=2, nx=14, ny=14)
+@pytest.mark.parametrize("case", ["held", "periodic II"])
+def test_mpiexec_replays_a_session_within_the_error_bounds(case, tmp_path):
+    network = REPLAYED[case]()
     states = _session_sequence("harmonic", network, tmp_path)
     command = [*library.mpiexec_command(2), *library.lmp_command(), "-in", "relax.lmp"]
     _run(command, cwd=tmp_path)
@@ -252,13 +253,15 @@ def test_mpiexec_replays_a_session_within_the_error_bounds(tmp_path):
         assert np.linalg.norm(x - state.positions) <= bound
 
 
-def test_lmp_replays_starts_no_formula_expresses_bit_for_bit(tmp_path):
+@pytest.mark.parametrize("periodic", [False, True], ids=["held", "periodic"])
+def test_lmp_replays_starts_no_formula_expresses_bit_for_bit(periodic, tmp_path):
     # A stretched start (read_dump of the exact start) and a return to an earlier state (set
-    # from its fix store/state): the loading to failure and the recovery attempts do both.
+    # from its fix store/state): the loading to failure and the recovery attempts do both. A
+    # periodic cell's are unwrapped (xu yu), remapped once into the cell as the session does.
     from lmpnet.engines.lammps.session import scope
     from lmpnet.geometry import stretched_positions
 
-    network = lmpnet.make_network("II", seed=2, nx=12, ny=12)
+    network = lmpnet.make_network("II", seed=2, nx=12, ny=12, periodic=periodic)
     with scope() as sessions:
         first = lmpnet.relax(network, "quartic")
         stretched = lmpnet.relax(
@@ -269,9 +272,5 @@ def test_lmp_replays_starts_no_formula_expresses_bit_for_bit(tmp_path):
         sessions[0].write_deck(tmp_path)
     deck = (tmp_path / "relax.lmp").read_text()
     assert "read_dump" in deck and "fix             step1 all store/state" in deck
-    _run([*library.lmp_command(), "-in", "relax.lmp"], cwd=tmp_path)
-    for n, state in enumerate((first, stretched, back), 1):
-        atoms = read_atoms(tmp_path / f"step{n}.atoms", network.n_nodes)
-        bonds = read_bonds(tmp_path / f"step{n}.bonds", network.edges)
-        np.testing.assert_array_equal(atoms["positions"], state.positions)
-        np.testing.assert_array_equal(bonds["tensions"], state.bond_forces)
+    assert ("displace_atoms" in deck) == periodic
+    _replayed_bit_for_bit(tmp_path, network, (first, stretched, back))

@@ -208,3 +208,114 @@ def test_a_stored_sheared_state_keeps_its_tilt(periodic):
                                rtol=1e-14)  # fmt: skip
     graph = periodic.to_networkx()
     assert graph.edges[tuple(periodic.edges[0])]["image"] == tuple(periodic.images[0].tolist())
+
+
+# -- the LAMMPS session (issue 15): a periodic cell in memory, sheared by tilting ----------------
+
+SESSION_STYLES = {
+    "harmonic": ("harmonic", {}),
+    "quartic-class2": ("quartic", {}),
+    # An explicit table end: the tables (and so the session's set-up) are the same for every
+    # start; by default each start's own range would write other tables, and open a session each.
+    "quartic-table": ("quartic", {"bond_style": "table", "table_max": 6.0}),
+}
+
+
+@pytest.fixture
+def opened(monkeypatch) -> list:
+    """The sessions opened while the test runs (one entry per ``Session`` built)."""
+    from lmpnet.engines.lammps import session
+
+    built = []
+    real = session.Session.__init__
+
+    def counting(self, *args, **kwargs):
+        built.append(args[0])
+        real(self, *args, **kwargs)
+
+    monkeypatch.setattr(session.Session, "__init__", counting)
+    return built
+
+
+def _within_bounds(a, b) -> None:
+    """Two relaxed states of one network: positions within the sum of their error bounds."""
+    assert a.network.tilt == b.network.tilt
+    assert np.linalg.norm(a.positions - b.positions) <= a.error_bound + b.error_bound
+
+
+@pytest.mark.parametrize("style", SESSION_STYLES)
+def test_a_session_shears_a_periodic_cell_as_the_files_path(periodic, style, opened, tmp_path):
+    # relax + shear_modulus: the files path (a workdir: a data file, an instance and dumps per
+    # minimization) against one session, which tilts the cell in memory for each shear.
+    from lmpnet.engines.lammps.session import scope
+
+    law, options = SESSION_STYLES[style]
+    try:
+        files = shear_modulus(periodic, law, rigidity=False, workdir=tmp_path, **options)
+    except NetworkError as error:  # class IV's dangling springs collapse: no tables there
+        assert "relax to length 0" in str(error) and "bond_style" in options
+        with pytest.raises(NetworkError, match="relax to length 0"), scope():
+            shear_modulus(periodic, law, rigidity=False, **options)
+        return
+    assert not opened
+    with scope() as sessions:
+        live = shear_modulus(periodic, law, rigidity=False, **options)
+        assert len(opened) == 1 and len(sessions[0].states) == 4  # start + 3 minimizations
+    assert sessions[0].closed
+    # The relaxation starts from the data file in both: the same bits.
+    for name in ("positions", "bond_forces", "bond_lengths"):
+        np.testing.assert_array_equal(getattr(files.relaxed, name), getattr(live.relaxed, name))
+    assert files.relaxed.energy == live.relaxed.energy
+    # A shear's start is remapped into the tilted cell once more in memory than by read_data
+    # (docs/lammps-notes.md): round-off apart, within the solvers' bounds.
+    for a, b in zip(files.sheared, live.sheared, strict=True):
+        _within_bounds(a, b)
+        assert np.abs(a.bond_forces - b.bond_forces).max() <= 1e-8 * np.abs(a.bond_forces).max()
+    assert abs(files.mu - live.mu) <= files.error_bound + live.error_bound
+    if "bond_style" not in options:  # exact styles: the reference engine's minimum too
+        ref = shear_modulus(periodic, law, "reference", rigidity=False)
+        assert abs(live.mu - ref.mu) <= live.error_bound + ref.error_bound
+        for a, b in zip(ref.sheared, live.sheared, strict=True):
+            _within_bounds(a, b)
+
+
+def test_a_periodic_stress_strain_curve_runs_in_one_session(periodic, opened):
+    from lmpnet.shear import stress_strain
+
+    gammas = [0.01, 0.02, 0.04]
+    live = stress_strain(periodic, gammas, "quartic")
+    assert len(opened) == 1
+    ref = stress_strain(periodic, gammas, "quartic", "reference")
+    for a, b in zip(ref.states, live.states, strict=True):
+        _within_bounds(a, b)
+    assert live.states[-1].network.tilt == pytest.approx(0.04 * periodic.box[1, 1], rel=1e-12)
+
+
+def test_a_large_tilt_widens_the_ghost_cutoff_in_the_session(tmp_path):
+    # Sheared by 1, the springs across the cell grow past the ghost cutoff set from the relaxed
+    # lengths: the session widens it (comm_modify cutoff, in the deck too) before minimizing.
+    from lmpnet.engines.lammps.session import scope
+
+    net = make_network("II", seed=2, nx=12, ny=12, periodic=True)
+    with scope() as sessions:
+        relaxed = relax(net, "harmonic")
+        cutoff = sessions[0].cutoff
+        sheared = shear(relaxed, 1.0)
+        assert sessions[0].cutoff > cutoff
+        sessions[0].write_deck(tmp_path)
+    assert "comm_modify     cutoff" in (tmp_path / "relax.lmp").read_text().split("step1")[-1]
+    _within_bounds(sheared, shear(relax(net, "harmonic", "reference"), 1.0))
+
+
+def test_a_tilt_that_brings_an_image_nearer_is_refused_in_the_session(tmp_path):
+    # Sheared by 1, the 3-wide cell's springs reach half its shortest vector: LAMMPS would join
+    # the nearer image. The session checks each start in its tilted cell, as the files path.
+    from lmpnet.engines.lammps.session import scope
+
+    x, edges, images = periodic_triangular_lattice(3, 4)
+    net = Network(x, edges, np.arange(12) == 0, cell=(0, 0, 3, 2 * np.sqrt(3)), images=images)
+    with scope(), pytest.raises(NetworkError, match="nearer image"):
+        shear(relax(net, "harmonic"), 1.0)
+    with pytest.raises(NetworkError, match="nearer image"):
+        shear(relax(net, "harmonic", workdir=tmp_path / "relax"), 1.0, workdir=tmp_path / "s")
+    shear(relax(net, "harmonic"), 0.5)  # 0.5: every spring shorter than 1.5
