@@ -47,10 +47,17 @@ from pathlib import Path
 import numpy as np
 
 from lmpnet.engines.lammps import library, parallel
-from lmpnet.engines.lammps.datafile import check_closest_images, periodic_box
+from lmpnet.engines.lammps.datafile import check_closest_images
 from lmpnet.engines.lammps.deck import Deck
 from lmpnet.engines.lammps.options import LammpsOptions
 from lmpnet.engines.lammps.output import align_bonds, read_minimize_stats
+from lmpnet.engines.lammps.placement import (
+    lammps_tilt,
+    same_but_tilt,
+    shear_strain,
+    unwrapped,
+    write_positions,
+)
 from lmpnet.engines.lammps.relax_deck import (
     DATA_FILE,
     DECK_FILE,
@@ -151,7 +158,7 @@ class Session:
             self.cutoff = self.written["comm_cutoff"]
             self.steps: list[tuple] = []  # what write_deck replays
             self.first = np.array(start, float)  # the data file's start
-            self.tilt = _tilt(network)  # the cell's tilt in LAMMPS (periodic), else None
+            self.tilt = lammps_tilt(network)  # the cell's tilt in LAMMPS (periodic), else None
             self.order = None  # bond rows -> edges, found at the first read
             self.log_offset = 0
             self.healthy = True  # no LAMMPS error: the instance may serve the next session
@@ -194,7 +201,7 @@ class Session:
         tables, the same table range)."""
         if self.closed or springs.law != self.springs.law:
             return False
-        if network is not self.network and not _same_but_tilt(network, self.network):
+        if network is not self.network and not same_but_tilt(network, self.network):
             return False
         if _setup_key(opts) != _setup_key(self.opts):
             return False
@@ -252,14 +259,15 @@ class Session:
 
     def positions(self) -> np.ndarray:
         """``(N, d)`` the atoms' positions, by atom ID (every rank gets them all); in a periodic
-        cell unwrapped as a dump's ``xu yu`` (:func:`_unwrapped`)."""
+        cell unwrapped as a dump's ``xu yu``
+        (:func:`~lmpnet.engines.lammps.placement.unwrapped`)."""
         n, dim = self.network.n_nodes, self.network.dim
         data = self.lmp.gather_atoms("x", 1, 3)
         x = np.ctypeslib.as_array(data, shape=(n * 3,)).reshape(n, 3)
         if not self.network.periodic:
             return x[:, :dim].copy()
         image = np.ctypeslib.as_array(self.lmp.gather_atoms("image", 0, 1), shape=(n,))
-        return _unwrapped(self.lmp, x, image)[:, :dim]
+        return unwrapped(self.lmp, x, image)[:, :dim]
 
     def bonds(self, label: str = "read") -> dict:
         """The per-bond rows of ``compute bond/local`` at the atoms' positions, aligned with the
@@ -326,7 +334,7 @@ class Session:
                 shear_blocks(deck, label, gamma, y_c, dim, origin, periodic)
             elif kind == "read_dump":  # a periodic cell's: read as unwrapped, remapped as read
                 _, name, positions = step
-                _write_positions(folder / name, positions, periodic)
+                write_positions(folder / name, positions, periodic)
                 deck.add("read_positions", file=name, coordinates=axes("", dim))
         (folder / DECK_FILE).write_text(deck.text)
         return folder / DECK_FILE
@@ -337,7 +345,7 @@ class Session:
         """Check ``start`` (tables; a periodic cell's closest images in its current tilt), move
         the atoms there and widen the ghost cutoff if its bonds need it; nothing to check for
         the data file's own start (:func:`setup_deck` did, and set the cutoff from it)."""
-        untilted = self.tilt == _tilt(self.network)
+        untilted = self.tilt == lammps_tilt(self.network)
         if not self.steps and untilted and np.array_equal(start, self.first):
             return
         if self.network.periodic:
@@ -360,7 +368,7 @@ class Session:
         set to the unwrapped ``start`` with image flags 0 and remapped once
         (:func:`~lmpnet.engines.lammps.relax_deck.rewrap_blocks`): the image flags and the
         unwrapped positions of a data file of ``start``, the wrapped ones to round-off."""
-        tilt = _tilt(self.network)
+        tilt = lammps_tilt(self.network)
         if tilt != self.tilt:
             self._commands(tilt_blocks(Deck(), tilt).text)
             self.tilt = tilt
@@ -386,7 +394,7 @@ class Session:
         for name, state in reversed(self.states):
             if not np.array_equal(start[:, 1:], state[:, 1:]):
                 continue
-            gamma = _shear_strain(state, start, y_c)
+            gamma = shear_strain(state, start, y_c)
             if gamma is not None:
                 return ("shear", name, gamma, y_c, f"shear{count}")
         return ("read_dump", f"start-{count}.atoms", np.array(start))
@@ -503,117 +511,6 @@ dumps: in a tilted cell ``run 0`` moves the atoms (its set-up passes them throug
 fractional coordinates and back: round-off, and an atom on the cell's side may be rewrapped),
 so the session's state is the deck's and the files path's (measured; an orthogonal box keeps
 its atoms' bits, so a network held at its boundary skips it)."""
-
-
-def _shear_strain(state: np.ndarray, start: np.ndarray, y_c: float) -> float | None:
-    """A ``gamma`` with ``sheared_positions(state, gamma) == start`` bit for bit, or None.
-
-    ``x + gamma (y - y_c)`` rounds, so ``gamma`` is not read off one atom (the quotient is
-    thousands of ulps off where ``|x| >> |gamma (y - y_c)|``); but it is monotone in ``gamma``
-    for each atom, so the ``gamma`` that give each atom's ``x`` exactly form an interval of
-    doubles, found by bisection (:func:`_exact_interval`) on the atoms farthest from ``y_c``
-    (then on all, if those admit a ``gamma`` that another atom refuses). Of the common interval
-    the shortest decimal is taken: the deck reads ``0.001``, not ``0.0010000000000000152``."""
-    d = state[:, 1] - y_c
-    moved = d != 0
-    if not np.array_equal(start[~moved, 0], state[~moved, 0]) or not moved.any():
-        return None
-    far = np.argsort(-np.abs(d))[: min(64, int(moved.sum()))]
-    for atoms in (far, np.flatnonzero(moved)):
-        lo, hi = _exact_interval(state[atoms, 0], d[atoms], start[atoms, 0])
-        if lo > hi:
-            return None
-        middle = float(_double(lo + (hi - lo) // 2))
-        for digits in range(1, 18):
-            gamma = float(f"{middle:.{digits}g}")
-            if lo <= _key(gamma) <= hi:
-                break
-        shifted = state.copy()
-        shifted[:, 0] += gamma * d
-        if np.array_equal(shifted, start):
-            return gamma
-    return None
-
-
-def _exact_interval(x: np.ndarray, d: np.ndarray, target: np.ndarray) -> tuple[int, int]:
-    """The ordered keys (:func:`_key`) ``[lo, hi]`` of the doubles ``g`` with
-    ``x + g d == target`` for every atom (``lo > hi``: none), within ``2**42`` ulps of the
-    atoms' median quotient; ``h(g) = sign(d) (x + g d)`` is non-decreasing in ``g``."""
-    sign = np.sign(d)
-    t = sign * target
-    centre = int(_key(np.median((target - x) / d)))
-    bounds = []
-    for lower in (True, False):  # the first g with h >= t; the last g with h <= t
-        lo = np.full(len(x), centre - 2**42, dtype=np.int64)
-        hi = np.full(len(x), centre + 2**42, dtype=np.int64)
-        for _ in range(43):
-            mid = lo + (hi - lo) // 2
-            h = sign * (x + _double(mid) * d)
-            ok = h >= t if lower else h <= t
-            lo, hi = (np.where(ok, lo, mid), np.where(ok, mid, hi)) if lower else (
-                np.where(ok, mid, lo), np.where(ok, hi, mid))  # fmt: skip
-        bounds.append(hi.max() if lower else lo.min())
-    return int(bounds[0]), int(bounds[1])
-
-
-def _key(g) -> np.ndarray:
-    """Doubles as int64 in their order (``-0.0`` and ``0.0`` both 0)."""
-    bits = np.asarray(g, dtype=np.float64).view(np.int64)
-    return np.where(bits >= 0, bits, np.iinfo(np.int64).min - bits)
-
-
-def _double(key) -> np.ndarray:
-    """The inverse of :func:`_key`."""
-    key = np.asarray(key, dtype=np.int64)
-    return np.where(key >= 0, key, np.iinfo(np.int64).min - key).view(np.float64)
-
-
-def _tilt(network: Network) -> float | None:
-    """The tilt LAMMPS holds for ``network``'s cell (reduced, :func:`periodic_box`), or None."""
-    return float(periodic_box(network)[1, 0]) if network.periodic else None
-
-
-def _same_but_tilt(a: Network, b: Network) -> bool:
-    """Whether periodic networks ``a`` and ``b`` differ at most in their tilt (a sheared cell's
-    network, :func:`lmpnet.geometry.sheared_tilt`): what LAMMPS holds of them besides the box
-    (atoms, held atom, bonds) and the images lmpnet measures the springs with."""
-    if not (a.periodic and b.periodic) or a.n_nodes != b.n_nodes or a.n_edges != b.n_edges:
-        return False
-    return all(np.array_equal(getattr(a, name), getattr(b, name))
-               for name in ("cell", "edges", "images", "boundary"))  # fmt: skip
-
-
-def _unwrapped(lmp, x: np.ndarray, image: np.ndarray) -> np.ndarray:
-    """``(N, 3)`` the unwrapped positions of wrapped ``x (N, 3)`` with LAMMPS image flags
-    ``image (N,)``: ``xu = x + Lx ix + xy iy + xz iz``, ``yu = y + Ly iy + yz iz``,
-    ``zu = z + Lz iz``, summed in that order (a dump's ``xu yu zu`` and ``fix store/state``'s,
-    bit for bit: tests/test_lmp_binary.py)."""
-    bits, mask, middle = (lmp.extract_setting(k) for k in ("IMGBITS", "IMGMASK", "IMGMAX"))
-    image = image.astype(np.int64)
-    i = [((image >> (k * bits)) & mask) - middle for k in range(3)]
-    lo, hi, xy, yz, xz, *_ = lmp.extract_box()
-    size = [hi[k] - lo[k] for k in range(3)]
-    out = np.empty_like(x)
-    out[:, 0] = x[:, 0] + size[0] * i[0] + xy * i[1] + xz * i[2]
-    out[:, 1] = x[:, 1] + size[1] * i[1] + yz * i[2]
-    out[:, 2] = x[:, 2] + size[2] * i[2]
-    return out
-
-
-def _write_positions(path: Path, positions: np.ndarray, unwrapped: bool = False) -> None:
-    """A one-frame dump of ``id x y z`` (``unwrapped``: ``id xu yu zu``, which ``read_dump``
-    reads as unwrapped positions, image flags 0, remapped into the cell) at full precision."""
-    n = len(positions)
-    full = np.zeros((n, 3))
-    full[:, : positions.shape[1]] = positions
-    rows = np.column_stack([np.arange(1, n + 1), full])
-    lo, hi = full.min(axis=0) - 1.0, full.max(axis=0) + 1.0  # read with "box no": unused
-    bounds = "".join(f"{float(lo[i])!r} {float(hi[i])!r}\n" for i in range(3))
-    columns = "xu yu zu" if unwrapped else "x y z"
-    head = (f"ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n{n}\nITEM: BOX BOUNDS ss ss ss\n"
-            f"{bounds}ITEM: ATOMS id {columns}\n")  # fmt: skip
-    body = ("%d %.17g %.17g %.17g\n" * n) % tuple(rows.ravel().tolist())
-    path.write_text(head + body)
 
 
 def _stored_order(edges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
