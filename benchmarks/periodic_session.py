@@ -86,24 +86,23 @@ def measure(nodes: int, law: str, repeats: int) -> dict:
     }  # fmt: skip
 
 
-RATIOS = [
-    ("files / session", "modulus lammps, files", "modulus lammps"),
-    ("session / reference", "modulus lammps", "modulus reference"),
-    ("files / reference", "modulus lammps, files", "modulus reference"),
-]
+SETTINGS = ("modulus lammps", "modulus lammps, files", "modulus reference")
 
 
 def report(records: list[dict], load: dict) -> str:
+    """One row per network and law: each setting's CPU and wall medians, and the ratios."""
     rows = []
     for record in records:
-        m = record["median"]
-        for label, a, b in RATIOS:
-            rows.append([
-                str(record["nodes"]), record["law"], label,
-                f"{m[a]['cpu'] / m[b]['cpu']:.2f}", f"{m[a]['wall'] / m[b]['wall']:.2f}",
-                f"{m[a]['cpu']:.4f} / {m[b]['cpu']:.4f}",
-            ])  # fmt: skip
-    table = markdown_table(["nodes", "law", "ratio", "CPU", "wall", "CPU seconds (a / b)"], rows)
+        cpu = [record["median"][name]["cpu"] for name in SETTINGS]
+        wall = [record["median"][name]["wall"] for name in SETTINGS]
+        rows.append([
+            str(record["nodes"]), record["law"],
+            *(f"{c:.3f} / {w:.3f}" for c, w in zip(cpu, wall, strict=True)),
+            f"{cpu[1] / cpu[0]:.2f} / {wall[1] / wall[0]:.2f}",
+            f"{cpu[0] / cpu[2]:.2f} / {wall[0] / wall[2]:.2f}",
+        ])  # fmt: skip
+    header = ["nodes", "law", "session s", "files s", "reference s", "files / session",
+              "session / reference"]  # fmt: skip
     mus = markdown_table(
         ["nodes", "law", "setting", "mu", "error bound"],
         [[str(r["nodes"]), r["law"], name, f"{mu:.12g}", f"{bound:.2g}"]
@@ -113,12 +112,10 @@ def report(records: list[dict], load: dict) -> str:
         "# A periodic cell's relax + shear_modulus: files path vs session "
         "(benchmarks/periodic_session.py)\n\n"
         f"Load average (1, 5, 15 min) at the start {load['start']}, at the end {load['end']}. "
-        "Medians of interleaved repeats, one process on one core, caches cold.\n\n"
-        + table
-        + "\n\nThe moduli (last repeat):\n\n"
-        + mus
-        + "\n"
-    )
+        "Medians of interleaved repeats, one process pinned to one core, caches cold; every "
+        "cell is CPU / wall.\n\n" + markdown_table(header, rows)
+        + "\n\nThe moduli (last repeat):\n\n" + mus + "\n"
+    )  # fmt: skip
 
 
 def main(argv=None) -> None:

@@ -2,12 +2,13 @@
 
 :func:`relax` runs every attempt in the network's
 :class:`~lmpnet.engines.lammps.session.Session` (data file read once, starts set in memory,
-results read without files). With a ``workdir``, or for a periodic network, it writes
+results read without files). With a ``workdir`` it writes
 ``network.data`` (the start positions), ``springs.table`` (table styles only) and ``relax.lmp``
 into a working folder per attempt and runs the deck through the Python module with ``lmp.file``:
 exactly the deck that ``lmp -in relax.lmp`` runs in that folder; the results are read back from
 the dumps the deck writes (``relax.atoms``, ``relax.bonds``) and from the log. Both paths give
-the same positions, tensions and energies, bit for bit (:mod:`~lmpnet.engines.lammps.session`).
+the same positions, tensions and energies, bit for bit (a periodic cell's sheared states to
+round-off: :mod:`~lmpnet.engines.lammps.session`).
 
 Per-bond stiffness becomes bond types. With ``harmonic`` and ``class2`` the coefficients live in
 the data file and 8485 distinct types cost 0.025 s to read and nothing per iteration; with
@@ -277,8 +278,8 @@ def relax(
     Options are the fields of :class:`LammpsOptions`. With ``recover=True`` an attempt that stops
     with the residual above ``ftol`` is followed by others (module docstring). Returns the
     :class:`~lmpnet.engines.EngineResult` of the attempt with the smallest residual;
-    ``options["attempts"]`` lists every attempt. Without a ``workdir`` (and for a network held at
-    its boundary) every attempt runs in the network's
+    ``options["attempts"]`` lists every attempt. Without a ``workdir`` every attempt runs in
+    the network's
     :class:`~lmpnet.engines.lammps.session.Session` (the one of the current
     :func:`~lmpnet.engines.lammps.session.scope`, or one of its own).
     """

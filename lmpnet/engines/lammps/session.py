@@ -14,18 +14,37 @@ The results are the bits of a fresh data file per minimization: LAMMPS reads a d
 ``%.17g`` coordinates to the same doubles that ``scatter_atoms`` sets, the bond list is built in
 the same order, and no pair style means the box (shrink-wrapped) changes no force.
 
+**A periodic cell** (2D only, no bending: :class:`~lmpnet.network.Network`) is sheared by
+tilting it: each sheared state's network is a new object with a new tilt, and one session
+serves them all (:meth:`Session.fits`: the same network in another tilt). Before a start in
+another tilt the session runs ``change_box all xy final TILT units box`` (the tilt reduced as
+in a data file), sets every atom to its unwrapped start, image flags 0, and remaps them once
+(``displace_atoms all move 0 0 0 units box``); positions come back unwrapped from ``x`` and
+``image`` (:func:`~lmpnet.engines.lammps.placement.unwrapped`, a dump's ``xu yu`` bit for
+bit), and ``run 0`` follows every minimization, as in the deck. The relaxation from the data
+file's start is the files path's bit for bit; a later start is not: ``read_data`` stores each
+atom's remap (``Domain::remap``: to the cell's fractional coordinates, wrapped, and back), while
+every command that moves atoms in memory (``displace_atoms``, ``change_box``, ``read_dump``)
+passes them through the fractional coordinates once more: a round-off difference (~1e-15 in
+the start; in the sheared minima 1e-14 harmonic, 1e-12 quartic at 2900 nodes, against error
+bounds of 1e-9 to 1e-7; measured, docs/lammps-notes.md), far below the solvers' bounds
+(tests/test_periodic.py).
+
 **The deck stays the truth.** :meth:`Session.write_deck` writes the whole sequence the session
 ran as one deck: the set-up, then per step the move of the atoms (nothing when they are where
 the last minimization left them; ``set`` from a ``fix store/state`` of an earlier state, or the
 shear ``x += gamma (y - y_c)`` of one, as an atom-style formula with the numbers inline; else a
 ``read_dump`` of the exact start), the ``minimize`` and the dumps. ``lmp -in`` of it reproduces
 the session's positions and per-bond rows bit for bit on one rank (tests/test_lmp_binary.py).
+A periodic cell's deck keeps its states unwrapped (``fix store/state 0 xu yu``), tilts the cell
+with the same ``change_box`` and remaps the atoms with the same ``set image`` and
+``displace_atoms`` (a ``read_dump`` of ``xu yu`` does both itself).
 
 Sessions are used through :func:`scope` (``with scope(): ...``): inside it, the engine's
 :func:`~lmpnet.engines.lammps.engine.relax` reuses the session of a network it relaxed before
-(same network object, springs and set-up options); outside, each relaxation has a session of
-its own (its recovery attempts share it). Periodic networks and runs with a ``workdir`` (whose
-every step keeps its own folder of files) use the files path of the engine instead.
+(same network object or periodic cell, springs and set-up options); outside, each relaxation
+has a session of its own (its recovery attempts share it). Runs with a ``workdir`` (whose every
+step keeps its own folder of files) use the files path of the engine instead.
 
 On one rank a closed session's ``lammps`` instance is not closed but cleared (``clear``) and
 kept for the next session (:func:`_instance`, :func:`_release`); an instance that raised a
