@@ -274,3 +274,30 @@ def test_lmp_replays_starts_no_formula_expresses_bit_for_bit(periodic, tmp_path)
     assert "read_dump" in deck and "fix             step1 all store/state" in deck
     assert ("displace_atoms" in deck) == periodic
     _replayed_bit_for_bit(tmp_path, network, (first, stretched, back))
+
+
+@pytest.mark.parametrize("law", ["harmonic", "quartic"])
+def test_a_periodic_scenes_deck_shears_as_the_session_bit_for_bit(law, tmp_path):
+    # write_relax_deck's shears (a scene's deck) of a periodic cell: the tilt of each sheared
+    # state, the shear formula from the kept unwrapped state, the remap: lmp -in of it reaches
+    # the session's bits for the modulus's shears and a continued stress-strain curve.
+    from lmpnet.engines.lammps.options import LammpsOptions
+    from lmpnet.engines.lammps.relax_deck import write_relax_deck
+    from lmpnet.shear import shear_modulus, stress_strain
+
+    network = REPLAYED["periodic IV"]()
+    g = 1e-3
+    shears = (("shear_plus", g, True), ("shear_minus", -g, True), ("strain_001", 0.01, True),
+              ("strain_002", 0.01, False))  # fmt: skip
+    with lmpnet.relaxation.sessions():
+        modulus = shear_modulus(network, law, gamma=g, rigidity=False)
+        curve = stress_strain(modulus.relaxed, [0.01, 0.02])
+    write_relax_deck(tmp_path, network, Springs.of(network, law), network.start_positions,
+                     1e-10, LammpsOptions.from_kwargs({}), shears=shears)  # fmt: skip
+    _run([*library.lmp_command(), "-in", "relax.lmp"], cwd=tmp_path)
+    states = [modulus.relaxed, *modulus.sheared, *curve.states]
+    for label, state in zip(["relax", *(s[0] for s in shears)], states, strict=True):
+        atoms = read_atoms(tmp_path / f"{label}.atoms", network.n_nodes)
+        bonds = read_bonds(tmp_path / f"{label}.bonds", network.edges)
+        np.testing.assert_array_equal(atoms["positions"], state.positions, err_msg=label)
+        np.testing.assert_array_equal(bonds["tensions"], state.bond_forces, err_msg=label)

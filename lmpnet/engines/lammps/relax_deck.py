@@ -14,7 +14,12 @@ from pathlib import Path
 
 import numpy as np
 
-from lmpnet.engines.lammps.datafile import bond_types, check_closest_images, write_data
+from lmpnet.engines.lammps.datafile import (
+    bond_types,
+    check_closest_images,
+    periodic_box,
+    write_data,
+)
 from lmpnet.engines.lammps.deck import Deck
 from lmpnet.engines.lammps.options import DAMPED, LammpsOptions
 from lmpnet.engines.lammps.tables import (
@@ -24,7 +29,7 @@ from lmpnet.engines.lammps.tables import (
     write_tables,
 )
 from lmpnet.errors import NetworkError, ParameterError
-from lmpnet.geometry import centre_y
+from lmpnet.geometry import centre_y, sheared_tilt
 from lmpnet.network import Network
 from lmpnet.springs import Springs
 from lmpnet.version import __version__
@@ -199,7 +204,10 @@ def write_relax_deck(
     from the relaxed state (``from_relaxed``) or from the state before it, then minimized with
     the same options, and dumped to ``LABEL.atoms`` and ``LABEL.bonds``: the shears of
     :func:`lmpnet.shear.shear_modulus` and the continuation of
-    :func:`lmpnet.shear.stress_strain`, in memory instead of a fresh data file each.
+    :func:`lmpnet.shear.stress_strain`, in memory instead of a fresh data file each. A periodic
+    cell is tilted first (``tilt += gamma L_y`` of the state it starts from,
+    :func:`lmpnet.geometry.sheared_tilt`; :func:`tilt_blocks`), every state is kept unwrapped
+    and the atoms are remapped after each move (:func:`shear_blocks`): the session's commands.
 
     The returned dict has ``deck`` (path), ``types`` (the :class:`BondTypes`), ``style``,
     ``table_max`` and ``table_error`` (per-bond energy error bound, tables only).
@@ -210,14 +218,22 @@ def write_relax_deck(
         minimize_blocks(deck, "relax", ftol, options)
     output_blocks(deck, "relax", network, options.per_bond)
     if shears:
-        if network.periodic or not minimize:
-            raise ParameterError("shears in a deck: for a relaxed network held at its boundary")
-        deck.add("store_relaxed", coordinates=axes("", network.dim))
+        if not minimize:
+            raise ParameterError("shears in a deck: for a relaxed network")
+        deck.add("store_relaxed", coordinates=state_coordinates(network))
+    periodic, cell, previous = network.periodic, network, None
     for label, gamma, from_relaxed in shears:
-        shear_blocks(deck, label, gamma, centre_y(network), network.dim,
-                     "relaxed" if from_relaxed else None)  # fmt: skip
+        origin = "relaxed" if from_relaxed else previous  # periodic: the kept state before
+        if periodic:  # tilted as lmpnet.relax tilts the network of the state sheared
+            base = network if from_relaxed else cell
+            cell = base.replace(tilt=sheared_tilt(base, gamma))
+            tilt_blocks(deck, periodic_box(cell)[1, 0])
+        shear_blocks(deck, label, gamma, centre_y(network), network.dim, origin, periodic)
         minimize_blocks(deck, label, ftol, options)
         output_blocks(deck, label, network, options.per_bond)
+        if periodic:
+            deck.add("store_state", name=label, coordinates=state_coordinates(network))
+            previous = label
     (folder / DECK_FILE).write_text(deck.text)
     written["deck"] = folder / DECK_FILE
     return written
