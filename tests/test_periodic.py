@@ -319,3 +319,19 @@ def test_a_tilt_that_brings_an_image_nearer_is_refused_in_the_session(tmp_path):
     with pytest.raises(NetworkError, match="nearer image"):
         shear(relax(net, "harmonic", workdir=tmp_path / "relax"), 1.0, workdir=tmp_path / "s")
     shear(relax(net, "harmonic"), 0.5)  # 0.5: every spring shorter than 1.5
+
+
+def test_a_tilt_past_half_the_cell_flips_by_a_whole_cell_in_the_session(opened):
+    # Lx / Ly = 1.15: past gamma = 0.577 the tilt LAMMPS holds jumps by -Lx (reduced as in a
+    # data file); the unwrapped starts and their remap keep every state the reference's.
+    from lmpnet.shear import stress_strain
+
+    net = make_network("II", seed=2, nx=12, ny=12, periodic=True)
+    gammas = [0.5, 0.55, 0.6, 0.65]
+    live = stress_strain(net, gammas, "harmonic")
+    assert len(opened) == 1
+    tilts = [periodic_box(s.network)[1, 0] for s in live.states]
+    assert tilts[1] > 0 > tilts[2]  # the flip
+    for a, b in zip(live.states, stress_strain(net, gammas, "harmonic", "reference").states,
+                    strict=True):  # fmt: skip
+        _within_bounds(a, b)
