@@ -183,16 +183,17 @@ def test_mpiexec_two_ranks_keep_every_angle(bent, tmp_path):
 # -- a session's deck: the whole sequence it ran, replayed --------------------------------------
 
 
-def _session_sequence(law: str, network: lmpnet.Network, folder):
-    """Relax, shear modulus (two shears from the relaxed state), two continued strains, all in
-    one LAMMPS session; its deck written to ``folder``. Returns the states in step order."""
+def _session_sequence(law: str, network: lmpnet.Network, folder, more: float = 0.01):
+    """Relax, shear modulus (two shears from the relaxed state), two continued strains (0.01,
+    then ``more``), all in one LAMMPS session; its deck written to ``folder``. Returns the
+    states in step order."""
     from lmpnet.engines.lammps.session import scope
     from lmpnet.shear import shear, shear_modulus
 
     with scope() as sessions:
         modulus = shear_modulus(network, law, rigidity=False)
         first = shear(modulus.relaxed, 0.01)
-        second = shear(first, 0.01)
+        second = shear(first, more)
         assert len(sessions) == 1  # one instance for the five minimizations
         sessions[0].write_deck(folder)
     return [modulus.relaxed, *modulus.sheared, first, second]
@@ -236,10 +237,16 @@ def test_lmp_replays_a_session_bit_for_bit(case, law, tmp_path):
 
 
 @pytest.mark.mpi
-@pytest.mark.parametrize("case", ["held", "periodic II"])
-def test_mpiexec_replays_a_session_within_the_error_bounds(case, tmp_path):
+@pytest.mark.parametrize(("case", "more"), [("held", 0.01), ("periodic II", 0.01),
+                                            ("periodic II", 1.0)],
+                         ids=["held", "periodic", "periodic sheared by 1"])  # fmt: skip
+def test_mpiexec_replays_a_session_within_the_error_bounds(case, more, tmp_path):
+    # Sheared by 1 more, the springs outgrow the ghost cutoff of the relaxed cell: the deck
+    # widens it (comm_modify cutoff), and on two ranks every bond's atoms are still found.
     network = REPLAYED[case]()
-    states = _session_sequence("harmonic", network, tmp_path)
+    states = _session_sequence("harmonic", network, tmp_path, more)
+    if more > 0.5:
+        assert "comm_modify     cutoff" in (tmp_path / "relax.lmp").read_text().split("step4")[-1]
     command = [*library.mpiexec_command(2), *library.lmp_command(), "-in", "relax.lmp"]
     _run(command, cwd=tmp_path)
     for n, state in enumerate(states, 1):
