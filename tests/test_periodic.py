@@ -270,7 +270,10 @@ def test_a_session_shears_a_periodic_cell_as_the_files_path(periodic, style, ope
     # (docs/lammps-notes.md): round-off apart, within the solvers' bounds.
     for a, b in zip(files.sheared, live.sheared, strict=True):
         _within_bounds(a, b)
-        assert np.abs(a.bond_forces - b.bond_forces).max() <= 1e-8 * np.abs(a.bond_forces).max()
+        # |dt_b| <= max e''(l) |dl_b| and |dl_b| <= |dx_i| + |dx_j| <= 2 |dx|_2
+        stiffest = a.springs.bond_curvature(np.maximum(a.bond_lengths, b.bond_lengths)).max()
+        gap = np.abs(a.bond_forces - b.bond_forces).max()
+        assert gap <= 2 * stiffest * (a.error_bound + b.error_bound)
     assert abs(files.mu - live.mu) <= files.error_bound + live.error_bound
     if "bond_style" not in options:  # exact styles: the reference engine's minimum too
         ref = shear_modulus(periodic, law, "reference", rigidity=False)
