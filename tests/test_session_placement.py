@@ -52,5 +52,7 @@ def test_networks_that_differ_only_in_tilt_share_a_session():
     net = make_network("II", seed=2, nx=10, ny=10, periodic=True)
     assert same_but_tilt(net, net.replace(tilt=0.3))
     assert not same_but_tilt(net, net.keep_edges(np.arange(net.n_edges) != 0))
+    other = make_network("II", seed=3, nx=10, ny=10, periodic=True)  # the same bonds
+    assert np.array_equal(other.edges, net.edges) and not same_but_tilt(net, other)
     held = make_network("II", seed=2, nx=10, ny=10)
     assert not same_but_tilt(held, held)  # a held network is one session's by identity only

@@ -95,11 +95,12 @@ def lammps_tilt(network: Network) -> float | None:
 def same_but_tilt(a: Network, b: Network) -> bool:
     """Whether periodic networks ``a`` and ``b`` differ at most in their tilt (a sheared cell's
     network, :func:`lmpnet.geometry.sheared_tilt`): what LAMMPS holds of them besides the box
-    (atoms, held atom, bonds) and the images lmpnet measures the springs with."""
+    (atoms, held atom, bonds), the images lmpnet measures the springs with, and the initial
+    positions (another realization of a lattice has the same bonds: not the same network)."""
     if not (a.periodic and b.periodic) or a.n_nodes != b.n_nodes or a.n_edges != b.n_edges:
         return False
     return all(np.array_equal(getattr(a, name), getattr(b, name))
-               for name in ("cell", "edges", "images", "boundary"))  # fmt: skip
+               for name in ("cell", "edges", "images", "boundary", "positions"))  # fmt: skip
 
 
 def unwrapped(lmp, x: np.ndarray, image: np.ndarray) -> np.ndarray:
