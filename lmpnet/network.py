@@ -20,6 +20,7 @@ Networks are built only through validation: every array is copied, checked
 from __future__ import annotations
 
 import dataclasses
+import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -53,7 +54,7 @@ from lmpnet.network_checks import (
     per_item,
 )
 
-__all__ = ["Network"]
+__all__ = ["Network", "derivation"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -344,8 +345,11 @@ class Network:
             selected["angles"] = index[selected["angles"]]
         if self.held_positions is not None:
             selected["held_positions"] = self.held_positions[keep[self.boundary]]
-        return dataclasses.replace(self, positions=self.positions[keep],
+        part = dataclasses.replace(self, positions=self.positions[keep],
                                    boundary=self.boundary[keep], **selected)  # fmt: skip
+        chosen = among if edges is None else among & np.asarray(edges)
+        _PARTS[part] = (weakref.ref(self), np.flatnonzero(keep), np.flatnonzero(chosen))
+        return part
 
     def check_positions(self, positions: np.ndarray, name: str = "positions") -> np.ndarray:
         """Return ``positions`` as a ``(N, d)`` float array, or raise naming what is wrong."""
@@ -428,3 +432,21 @@ class Network:
 
 def _rebuild(cls, values):
     return cls(**values)
+
+
+_PARTS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+"""``part -> (weakref to whole, nodes, edges)`` for every ``whole.keep_nodes(...)``
+(:func:`derivation`)."""
+
+
+def derivation(network: Network) -> tuple[Network, np.ndarray, np.ndarray] | None:
+    """``(whole, nodes, edges)`` when ``network`` came from ``whole.keep_nodes(...)`` and
+    ``whole`` is still alive, else None: node ``i`` of ``network`` is node ``nodes[i]`` of
+    ``whole`` and edge ``b`` is edge ``edges[b]`` (both increasing). A LAMMPS session of
+    ``whole`` continues with ``network`` by turning off the springs it lost, instead of reading
+    a new data file (:meth:`lmpnet.engines.lammps.session.Session.narrow`)."""
+    found = _PARTS.get(network)
+    if found is None:
+        return None
+    whole = found[0]()
+    return None if whole is None else (whole, found[1], found[2])

@@ -29,10 +29,12 @@ COMMANDS = frozenset({
     "read_data", "bond_coeff", "neighbor", "neigh_modify", "comm_modify", "group", "fix",
     "thermo_style", "thermo_modify", "thermo", "timestep", "timer", "min_style", "min_modify",
     "minimize", "compute", "run", "write_dump", "uncompute", "set", "read_dump",
+    "delete_bonds",
 })  # fmt: skip
 """Every LAMMPS command a deck of lmpnet may hold: nothing that runs programs (``shell``,
 ``python``) or reads other input (``include``, ``jump``); ``set`` moves atoms (the shears of a
-scene's deck) and ``read_dump`` puts them at positions written beside the deck.
+scene's deck), ``read_dump`` puts them at positions written beside the deck and
+``delete_bonds`` turns off the springs a loading to failure broke.
 :meth:`Deck.add` enforces it."""
 
 

@@ -27,6 +27,13 @@ Sessions are used through :func:`scope` (``with scope(): ...``): inside it, the 
 its own (its recovery attempts share it). Periodic networks and runs with a ``workdir`` (whose
 every step keeps its own folder of files) use the files path of the engine instead.
 
+A part of the network (``Network.keep_nodes``, as a loading to failure leaves it after every
+break: :func:`lmpnet.network.derivation` says of what) continues the session of the whole
+(:meth:`Session.narrow`): the springs it lost are turned off in memory with ``delete_bonds``
+(each bond list keeps its order, so the forces sum as from a data file of the part: the same
+bits, tested), the nodes it lost stay as atoms without springs. Not for tables, angles or
+periodic cells (a new session then).
+
 On one rank a closed session's ``lammps`` instance is not closed but cleared (``clear``) and
 kept for the next session (:func:`_instance`, :func:`_release`); an instance that raised a
 LAMMPS error is closed.
@@ -38,6 +45,7 @@ import atexit
 import contextlib
 import contextvars
 import ctypes
+import dataclasses
 import os
 import shutil
 import tempfile
@@ -65,14 +73,14 @@ from lmpnet.engines.lammps.relax_deck import (
 from lmpnet.engines.lammps.tables import table_range
 from lmpnet.errors import LammpsError
 from lmpnet.geometry import centre_y, sheared_positions
-from lmpnet.network import Network
+from lmpnet.network import Network, derivation
 from lmpnet.springs import Springs
 
 __all__ = ["Session", "scope", "session_for", "usable"]
 
 SCOPE_SIZE = 1
-"""Sessions kept open in one :func:`scope`: the oldest is closed when another opens (a loading
-to failure opens one per network its breaks leave; one instance's memory at a time)."""
+"""Sessions kept open in one :func:`scope`: the oldest is closed when another opens (one
+instance's memory at a time; a loading to failure narrows one session, :meth:`Session.narrow`)."""
 
 _SCOPE: contextvars.ContextVar[list | None] = contextvars.ContextVar("sessions", default=None)
 
@@ -109,6 +117,10 @@ def session_for(network, springs, start, opts) -> tuple[Session, bool]:
     for session in sessions or ():
         if session.fits(network, springs, start, opts):
             return session, False
+    for session in sessions or ():
+        part = session.part(network, springs, opts)
+        if part is not None:
+            return session.narrow(network, springs, *part), False
     session = Session(network, springs, start, opts)
     if sessions is None:
         return session, True
@@ -135,6 +147,9 @@ class Session:
 
     def __init__(self, network: Network, springs: Springs, start, opts: LammpsOptions) -> None:
         self.network, self.springs, self.opts = network, springs, opts
+        self.root = network  # the network read; self.network is it or a part of it (narrow)
+        self.rows = np.arange(network.n_nodes)  # self.network's nodes as the root's (atom ID - 1)
+        self.cut = np.zeros(0, dtype=np.int64)  # edge keys (root IDs) of the springs turned off
         self.folder = Path(parallel.on_root(tempfile.mkdtemp, prefix="lmpnet-session-"))
         self.lmp = None
         try:
@@ -194,6 +209,55 @@ class Session:
             r_max = table_range(np.linalg.norm(springs.bond_vectors(start), axis=1))
         return r_max == self.written["table_max"]
 
+    def part(self, network, springs, opts: LammpsOptions) -> tuple[np.ndarray, np.ndarray] | None:
+        """``(nodes, edges)``, the indices of ``network``'s nodes and springs in :attr:`network`,
+        when ``network`` is a part of it (:func:`lmpnet.network.derivation`, through any number
+        of steps) with ``springs`` the same springs and ``opts`` the same set-up, so that
+        :meth:`narrow` can continue with it; else None. Only for exact bond styles (no tables),
+        held networks and no angles (turning off a spring would turn off its atoms' angles)."""
+        if (self.closed or network.n_angles or network.periodic
+                or springs.law != self.springs.law or _setup_key(opts) != _setup_key(self.opts)
+                or self.written["table_max"] is not None):  # fmt: skip
+            return None
+        nodes = edges = None
+        whole = network
+        while whole is not self.network:
+            found = derivation(whole)
+            if found is None:
+                return None
+            whole, n, e = found
+            nodes, edges = (n, e) if nodes is None else (n[nodes], e[edges])
+        if nodes is None:
+            return None
+        same = all(np.array_equal(getattr(springs, c), getattr(self.springs, c)[edges])
+                   for c in ("c2", "c4", "lt"))  # fmt: skip
+        return (nodes, edges) if same else None
+
+    def narrow(self, part: Network, springs: Springs, nodes, edges) -> Session:
+        """Continue with ``part``, the nodes ``nodes`` and springs ``edges`` of :attr:`network`
+        (:meth:`part`), and return the session.
+
+        The springs ``part`` lost are turned off in memory (``delete_bonds``: their type negated,
+        every bond list keeping its order, so the forces sum as from a data file of ``part``:
+        the same bits, tested); the nodes it lost stay as atoms without springs, where they
+        are (no force moves them). A deck step records it (:meth:`write_deck`)."""
+        lost = np.ones(self.network.n_edges, dtype=bool)
+        lost[edges] = False
+        at = self.rows[self.network.edges]  # by atom ID - 1
+        if lost.any():
+            deck = Deck().add("cut_bonds", label=f"cut{len(self.steps)}", count=int(lost.sum()))
+            for batch in _batches(at[lost], at[~lost], self.root.n_nodes):
+                deck.add("cut_batch", ids=tuple(int(i) + 1 for i in batch))
+            self._commands(deck.text)
+            self.steps.append(("cut", deck.text))
+            self.cut = np.concatenate([self.cut, _keys(at[lost], self.root.n_nodes)])
+        types = dataclasses.replace(self.written["types"],
+                                    of_edge=self.written["types"].of_edge[edges])  # fmt: skip
+        self.written = {**self.written, "types": types}
+        self.network, self.springs, self.rows = part, springs, self.rows[nodes]
+        self.order = None
+        return self
+
     # -- one minimization ----------------------------------------------------------------------
 
     def minimize(self, start: np.ndarray, ftol: float, opts: LammpsOptions) -> dict:
@@ -218,9 +282,9 @@ class Session:
         stats = read_minimize_stats(log_text)
         if not stats:
             raise self._error("the LAMMPS log has no minimization statistics")
-        positions = self.positions()
-        self.current = positions
-        self.states.append((label, positions))
+        self.current = self._gather()
+        self.states.append((label, self.current))
+        positions = self.current[self.rows]
         bonds = self.bonds(label) if opts.per_bond else None
         self._check(thermo, positions, bonds)
         return {
@@ -230,8 +294,12 @@ class Session:
         }  # fmt: skip
 
     def positions(self) -> np.ndarray:
-        """``(N, d)`` the atoms' positions, by atom ID (every rank gets them all)."""
-        n, dim = self.network.n_nodes, self.network.dim
+        """``(N, d)`` the positions of :attr:`network`'s nodes (every rank gets them all)."""
+        return self._gather()[self.rows]
+
+    def _gather(self) -> np.ndarray:
+        """``(N_root, d)`` every atom's position, by atom ID."""
+        n, dim = self.root.n_nodes, self.root.dim
         data = self.lmp.gather_atoms("x", 1, 3)
         return np.ctypeslib.as_array(data, shape=(n * 3,)).reshape(n, 3)[:, :dim].copy()
 
@@ -253,13 +321,17 @@ class Session:
         comm = parallel.world()
         if comm is not None:  # rank-local rows: every rank gets every row, rank by rank
             table = np.concatenate(comm.allgather(table))
+        if self.cut.size:  # turned-off bonds are still listed, with meaningless values
+            ids = table[:, :2].astype(np.int64) - 1
+            table = table[~np.isin(_keys(ids, self.root.n_nodes), self.cut)]
+        edges = self.rows[self.network.edges]  # by atom ID - 1
         if self.order is None:
-            self.order = _stored_order(self.network.edges)
+            self.order = _stored_order(edges)
         if np.array_equal(table[:, :2], self.order[1]):
             aligned = np.empty_like(table)
             aligned[self.order[0]] = table
-            return align_bonds(aligned, self.network.edges, dim, aligned=True)
-        out, index = align_bonds(table, self.network.edges, dim, return_index=True)
+            return align_bonds(aligned, edges, dim, aligned=True)
+        out, index = align_bonds(table, edges, dim, return_index=True)
         self.order = (index, table[:, :2].copy())
         return out
 
@@ -288,6 +360,8 @@ class Session:
                 output_blocks(deck, label, self.network, per_bond)
                 if label in needed:
                     deck.add("store_state", name=label, coordinates=axes("", dim))
+            elif kind == "cut":
+                deck.blocks.append(step[1])
             elif kind == "cutoff":
                 deck.blocks.append(f"comm_modify     cutoff {step[1]!r}\n")
             elif kind == "restore":
@@ -324,22 +398,24 @@ class Session:
 
     def _place(self, start: np.ndarray) -> None:
         """Move the atoms to ``start`` (every rank, by atom ID) and record how, for the deck."""
-        if np.array_equal(start, self.current):
+        moved = self.current.copy()
+        moved[self.rows] = start  # the atoms of nodes a narrowing left stay where they are
+        if np.array_equal(moved, self.current):
             return
-        n = len(start)
+        n = len(moved)
         full = np.zeros((n, 3))
-        full[:, : start.shape[1]] = start
+        full[:, : moved.shape[1]] = moved
         self.lmp.scatter_atoms("x", 1, 3, (ctypes.c_double * (3 * n)).from_buffer(full))
-        self.current = np.array(start)
-        self.steps.append(self._how(start))
+        self.current = moved
+        self.steps.append(self._how(moved))
 
     def _how(self, start: np.ndarray) -> tuple:
-        """The deck step that puts the atoms at ``start`` exactly (module docstring)."""
+        """The deck step that puts every atom at ``start`` exactly (module docstring)."""
         count = len(self.steps)
         for name, state in reversed(self.states):
             if np.array_equal(start, state):
                 return ("restore", name, count)
-        y_c = centre_y(self.network)
+        y_c = centre_y(self.root)
         for name, state in reversed(self.states):
             if not np.array_equal(start[:, 1:], state[:, 1:]):
                 continue
@@ -348,7 +424,7 @@ class Session:
                 continue
             g = (start[i, 0] - state[i, 0]) / (state[i, 1] - y_c)
             for gamma in (g, np.nextafter(g, np.inf), np.nextafter(g, -np.inf)):
-                if np.array_equal(sheared_positions(self.network, state, gamma), start):
+                if np.array_equal(sheared_positions(self.root, state, gamma), start):
                     return ("shear", name, float(gamma), y_c, f"shear{count}")
         return ("read_dump", f"start-{count}.atoms", np.array(start))
 
@@ -479,6 +555,36 @@ def _stored_order(edges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     A guess, used only when the rows' atom IDs equal ``ids`` (else they are matched by ID)."""
     index = np.argsort(edges[:, 0], kind="stable")
     return index, (edges[index] + 1).astype(float)
+
+
+def _keys(pairs: np.ndarray, n: int) -> np.ndarray:
+    """``(L,)`` one int64 key per unordered pair of atom indices (``(L, 2)``)."""
+    return np.minimum(pairs[:, 0], pairs[:, 1]) * n + np.maximum(pairs[:, 0], pairs[:, 1])
+
+
+def _batches(lost: np.ndarray, kept: np.ndarray, n: int) -> list[np.ndarray]:
+    """Atom groups turning off exactly the bonds ``lost`` and none of ``kept`` (``(L, 2)``,
+    ``(K, 2)`` atom indices): ``delete_bonds GROUP multi`` turns off every bond with both atoms
+    in the group, so a group holds the atoms of lost bonds and no kept bond. Greedy: the lost
+    bonds at one end of a kept bond inside the group wait for the next group (a lost bond alone
+    never holds a kept one: a network has no edge twice)."""
+    batches, todo = [], np.arange(len(lost))
+    while todo.size:
+        batch = todo
+        while len(batch) > 1:
+            inside = np.zeros(n, dtype=bool)
+            inside[lost[batch].ravel()] = True
+            clash = inside[kept[:, 0]] & inside[kept[:, 1]]
+            if not clash.any():
+                break
+            waits = np.zeros(n, dtype=bool)
+            waits[kept[clash, 0]] = True
+            stays = ~waits[lost[batch]].any(axis=1)
+            stays[0] |= not stays.any()
+            batch = batch[stays]
+        batches.append(np.unique(lost[batch]))
+        todo = np.setdiff1d(todo, batch)
+    return batches
 
 
 def _local(values, columns: int) -> np.ndarray:
