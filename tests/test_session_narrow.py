@@ -148,3 +148,20 @@ def _dump_rows(path) -> np.ndarray:
     lines = path.read_text().splitlines()
     start = next(i for i, line in enumerate(lines) if line.startswith("ITEM: ENTRIES")) + 1
     return np.array([[float(v) for v in line.split()] for line in lines[start:] if line])
+
+
+def test_a_session_counts_its_set_up_in_the_first_relaxation_timings():
+    # The data file and read_data happen once per session, before its first minimization: that
+    # relaxation's timings carry them (a later one, in the same session, does not).
+    import re
+
+    network = lmpnet.make_network("II", seed=2, nx=30, ny=30)
+    with scope():
+        first = lmpnet.relax(network, "harmonic", start="harmonic")
+        again = lmpnet.relax(network, "harmonic", positions=first.positions)
+    read_data = float(re.search(r"read_data CPU = ([0-9.eE+-]+)", first.log).group(1))
+    assert first.timings["lammps"] >= read_data > 0
+    assert "read_data" not in again.log and again.timings["write"] < first.timings["write"]
+    for state in (first, again):
+        parts = state.timings["write"] + state.timings["lammps"] + state.timings["parse"]
+        assert parts <= state.timings["total"]

@@ -49,6 +49,7 @@ import dataclasses
 import os
 import shutil
 import tempfile
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -153,9 +154,11 @@ class Session:
         self.folder = Path(parallel.on_root(tempfile.mkdtemp, prefix="lmpnet-session-"))
         self.lmp = None
         try:
+            t = time.perf_counter()
             deck, self.written = parallel.on_root(
                 setup_deck, self.folder, network, springs, start, opts
             )
+            write = time.perf_counter() - t
             self.setup_text = deck.text
             self.cutoff = self.written["comm_cutoff"]
             self.steps: list[tuple] = []  # what write_deck replays
@@ -164,8 +167,11 @@ class Session:
             self.order = None  # bond rows -> edges, found at the first read
             self.log_offset = 0
             self.healthy = True  # no LAMMPS error: the instance may serve the next session
+            t = time.perf_counter()
             self.lmp = _instance(self.folder)
             self._commands(self.setup_text)
+            # the set-up's seconds, counted in the first minimization's timings
+            self.pending = {"write": write, "lammps": time.perf_counter() - t}
         except BaseException:
             self.close()
             raise
@@ -262,11 +268,12 @@ class Session:
 
     def minimize(self, start: np.ndarray, ftol: float, opts: LammpsOptions) -> dict:
         """Minimize from ``start`` with ``opts``; return the engine's attempt dict (``written``,
-        ``thermo``, ``log``, ``stats``, ``atoms`` with ``positions``, ``bonds``, ``timings``)."""
-        import time
-
+        ``thermo``, ``log``, ``stats``, ``atoms`` with ``positions``, ``bonds``, ``timings``: the
+        session's set-up, data file and ``read_data``, counted in its first one's ``write`` and
+        ``lammps``)."""
         if self.closed:
             raise LammpsError("the LAMMPS session is closed")
+        pending, self.pending = self.pending, {"write": 0.0, "lammps": 0.0}
         t = time.perf_counter()
         self._prepare(np.asarray(start, dtype=float))
         label = f"step{sum(s[0] == 'minimize' for s in self.steps) + 1}"
@@ -290,7 +297,8 @@ class Session:
         return {
             "written": self.written, "thermo": thermo, "log": log_text, "stats": stats[-1],
             "atoms": {"positions": positions}, "bonds": bonds,
-            "timings": {"write": write, "lammps": lammps, "parse": time.perf_counter() - t},
+            "timings": {"write": write + pending["write"], "lammps": lammps + pending["lammps"],
+                        "parse": time.perf_counter() - t},
         }  # fmt: skip
 
     def positions(self) -> np.ndarray:
