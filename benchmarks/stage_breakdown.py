@@ -1,23 +1,26 @@
 # ruff: noqa: E402  (imports follow the one-thread environment set-up)
 """Where the time of one realization goes: generate, relax (by stage), shear, analysis.
 
-Class I networks (seed 1) of the paper's size (50 x 58 = 2900 nodes) and a larger one
+Class II networks (seed 1) of the paper's size (50 x 58 = 2900 nodes) and a larger one
 (160 x 160 = 25600 nodes), both laws, the LAMMPS engine with its defaults (cg, ftol 1e-10,
-harmonic/class2 bonds). Stages, each the median of ``--repeats`` runs (wall clock):
+harmonic/class2 bonds, one session per network). Class II, not class I: with zero rest lengths
+and one stiffness, class I relaxes to the lattice (every length equal: nothing to rank).
+Stages, each the median of ``--repeats`` runs (wall clock):
 
 - ``generate``: ``lmpnet.make_network``;
-- ``write``: the data file and deck (``Relaxed.timings["write"]``);
-- ``LAMMPS set-up + output``: ``timings["lammps"]`` minus the minimization loop, i.e. creating
-  the instance, ``read_data`` (its own ``read_data CPU`` line is shown too), ``init`` and the
-  two ``write_dump``\\ s after the minimization;
-- ``minimize``: LAMMPS's own ``Loop time of ...`` lines of the log (the ``minimize`` loop; the
-  ``run 0`` before the dumps adds ~1e-6 s). Cross-check: a ``maxiter=1`` run measures set-up +
+- ``write``: the data file and deck (``Relaxed.timings["write"]``, the session's set-up);
+- ``LAMMPS set-up + output``: ``timings["lammps"]`` minus the minimization loop, i.e. the
+  instance, ``read_data`` (its own ``read_data CPU`` line is shown too), ``init`` and the
+  per-bond computes read back after the minimization;
+- ``minimize``: LAMMPS's own ``Loop time of ...`` lines of the log (the ``minimize`` loop).
+  Cross-check: a ``maxiter=1`` run measures set-up +
   one iteration + output directly; its ``lammps`` time is in the table;
-- ``parse``: reading the dumps and the log back (``timings["parse"]``);
+- ``parse``: the positions, per-bond rows and log read back (``timings["parse"]``);
 - ``check``: what ``lmpnet.relax`` does after the engine returns (springs.py forces at the
   returned positions for the residual, bond vectors, the ``Relaxed``): the call's wall time minus
   ``timings["total"]``;
-- ``shear``: ``lmpnet.shear.shear_modulus`` (two sheared relaxations and their stresses);
+- ``shear``: ``lmpnet.shear.shear_modulus`` of the relaxed state (two sheared relaxations and
+  their stresses; a session of its own, so it pays one set-up);
 - ``pores``: ``lmpnet.analysis.pore_areas`` (shapely faces);
 - ``ranking``: ``lmpnet.analysis.rank`` of the bond lengths and of the pore areas.
 
@@ -85,7 +88,7 @@ def timed(function, *args, **kwargs):
 
 def one_round(nx: int, ny: int, law: str) -> dict:
     """Every stage once, in the order of a realization."""
-    net, t_gen = timed(lmpnet.make_network, "I", seed=SEED, nx=nx, ny=ny)
+    net, t_gen = timed(lmpnet.make_network, "II", seed=SEED, nx=nx, ny=ny)
     relaxed, t_relax, c_relax = _timed(lmpnet.relax, net, law, ftol=FTOL, strict=False)
     tim = relaxed.timings
     loop = loop_time(relaxed.log)
@@ -190,13 +193,14 @@ def write_markdown(path: Path, rows: list[dict], meta: dict) -> None:
         "",
         f"Written by `benchmarks/stage_breakdown.py{' --quick' if meta['quick'] else ''}` on "
         f"{meta['date']} ({meta['machine']}; load average at the end {meta['load_end']:.2f}). "
-        f"Class I, seed {SEED}, LAMMPS defaults (cg, ftol {FTOL:g}, harmonic / class2 bonds); "
+        f"Class II, seed {SEED}, LAMMPS defaults (cg, ftol {FTOL:g}, harmonic / class2 bonds); "
         f"seconds of wall time, median of {meta['repeats']} runs (percent of the column's total). "
         f"The whole run took {meta['seconds']:.0f} s. " + _common.calibration_text(meta),
         "",
         "*LAMMPS set-up + output* is `timings['lammps']` minus LAMMPS's `Loop time` (the "
-        "minimization loop, *minimize*): instance creation, `read_data`, `init`, and the two "
-        "`write_dump`s after the minimization. The `maxiter=1` row cross-checks it: its "
+        "minimization loop, *minimize*): the session's instance, `read_data` and `init`, and the "
+        "per-bond computes read back after the minimization. The `maxiter=1` row cross-checks "
+        "it: its "
         "`lammps` time is set-up + one iteration + output. *check*: `lmpnet.relax` after the "
         "engine returned (residual from springs.py, bond vectors, building the result).",
         "",
@@ -230,7 +234,7 @@ def plot(path: Path, rows: list[dict]) -> None:
         ax.set_yticks(range(len(group)), [r["law"] for r in group])
         ax.set_xlim(0, 1.15 * max(sum(r["stages"].values()) for r in group))
         ax.set_xlabel("wall time (s), median")
-        ax.set_title(f"class I, {n} nodes, {group[0]['n_edges']} springs", fontsize=10)
+        ax.set_title(f"class II, {n} nodes, {group[0]['n_edges']} springs", fontsize=10)
     handles, labels = axes[0, 0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="upper center", ncol=len(STAGES), fontsize=8, frameon=False)
     fig.tight_layout(rect=(0, 0, 1, 0.9))
