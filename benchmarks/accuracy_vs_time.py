@@ -232,8 +232,11 @@ def measure_case(kind: str, law: str, grid: dict, log=print) -> dict:
     )
     law_springs = Springs.of(net, law)
     ref_lengths = bond_lengths(ref)
-    best = rank(ref_lengths).best
-    ref_fit = goodness_of_fit(ref_lengths, best)
+    try:
+        best = rank(ref_lengths).best
+    except ParameterError:  # every length equal (class I, harmonic: the lattice): no QQ
+        best = None
+    ref_fit = None if best is None else goodness_of_fit(ref_lengths, best)
     case = {
         "kind": kind,
         "law": law,
@@ -251,8 +254,8 @@ def measure_case(kind: str, law: str, grid: dict, log=print) -> dict:
             "mu": ref_mu.mu,
             "mu_error_bound": ref_mu.error_bound,
             "best_law": best,
-            "qq_r": ref_fit.qq_correlation,
-            "ad": ref_fit.ad_statistic,
+            "qq_r": None if ref_fit is None else ref_fit.qq_correlation,
+            "ad": None if ref_fit is None else ref_fit.ad_statistic,
             "time": ref_time,
             "modulus_time": ref_mu_time,
         },
@@ -291,8 +294,7 @@ def measure_case(kind: str, law: str, grid: dict, log=print) -> dict:
             rec["cpu_times"].append(cpu)
             rec["loop_times"].append(_common.loop_time(r.log))
             if repeat == 0:
-                lengths = bond_lengths(r)
-                fit = goodness_of_fit(lengths, best)
+                fit = None if best is None else goodness_of_fit(bond_lengths(r), best)
                 rec.update(
                     converged=r.converged,
                     force_norm=r.force_norm,
@@ -314,8 +316,11 @@ def measure_case(kind: str, law: str, grid: dict, log=print) -> dict:
                     timings=dict(r.timings),
                     table_energy_error_bound=r.options.get("table_energy_error_bound"),
                     stiffness_binning_error=r.options.get("stiffness_binning_error"),
-                    qq=abs(fit.qq_correlation - ref_fit.qq_correlation),
-                    ad=_relative(fit.ad_statistic, ref_fit.ad_statistic),
+                    # NaN without a fit: left out of the worst over the classes (aggregate)
+                    qq=math.nan if fit is None
+                    else abs(fit.qq_correlation - ref_fit.qq_correlation),
+                    ad=math.nan if fit is None
+                    else _relative(fit.ad_statistic, ref_fit.ad_statistic),
                 )
             if not c.with_modulus:
                 continue
@@ -397,8 +402,10 @@ def aggregate(cases: list[dict], law: str) -> list[dict]:
     by_key: dict[str, list[dict]] = {}
     law_cases = [c for c in cases if c["law"] == law]
     for case in law_cases:
+        no_qq = case["reference"]["best_law"] is None  # one length: QQ undefined, not failed
         for rec in case["records"]:
             if rec["series"] in AGGREGATED_SERIES and rec["status"] == "ok":
+                rec = {**rec, **({"qq": None, "ad": None} if no_qq else {})}
                 by_key.setdefault(rec["key"], []).append(rec)
     out = []
     for recs in by_key.values():
@@ -413,8 +420,10 @@ def aggregate(cases: list[dict], law: str) -> list[dict]:
             for name in (f"{clock}_time", f"modulus_{clock}_time"):
                 row[name] = float(np.mean([r.get(name, math.nan) for r in recs]))
         for m in (*MEASURES, "ad"):
-            values = [r.get(m, math.nan) for r in recs]
-            row[m] = float(np.max(values)) if all(math.isfinite(v) for v in values) else math.nan
+            # None: undefined for that class (no QQ of equal lengths), left out of the worst
+            values = [v for v in (r.get(m, math.nan) for r in recs) if v is not None]
+            finite = values and all(math.isfinite(v) for v in values)
+            row[m] = float(np.max(values)) if finite else math.nan
         row["worst_force_norm"] = float(max(r.get("force_norm", math.nan) for r in recs))
         out.append(row)
     return out
@@ -495,8 +504,9 @@ def case_table(case: dict) -> str:
         f"Reference (ftol {ref['ftol']:g}): |F|₂ = {ref['force_norm']:.2e} ({ref['stop_reason']}), "
         f"{ref['time']:.3f} s wall; E = {ref['energy']:.15g}; μ = {ref['mu']:.12g} "
         f"(solver bound {ref['mu_error_bound']:.1e}; relax + modulus "
-        f"{ref['time'] + ref['modulus_time']:.3f} s wall); bond lengths best fitted by the "
-        f"{ref['best_law']} law, QQ r = {ref['qq_r']:.8f}, A² = {ref['ad']:.5g}.\n"
+        f"{ref['time'] + ref['modulus_time']:.3f} s wall); bond lengths "
+        + (f"best fitted by the {ref['best_law']} law, QQ r = {ref['qq_r']:.8f}, "
+           f"A² = {ref['ad']:.5g}.\n" if ref["best_law"] else "all of one length (no QQ).\n")
     )
     return title + "\n" + markdown_table(header, rows, "ll" + "r" * 11 + "llll")
 
