@@ -121,7 +121,7 @@ def stages(nodes: int, repeats: int) -> dict[str, float]:
     """CPU medians (s) of the stages of one session's life at the exact start, each run alone
     (the session's own steps, one LAMMPS command block at a time), and of the whole call; the
     rest of the call (the exact start itself, the checks, the per-bond rows) is the difference."""
-    from lmpnet.engines.lammps import session
+    from lmpnet.engines.lammps import instances
     from lmpnet.engines.lammps.datafile import bond_types, write_data
     from lmpnet.engines.lammps.deck import Deck
     from lmpnet.engines.lammps.options import LammpsOptions
@@ -148,7 +148,7 @@ def stages(nodes: int, repeats: int) -> dict[str, float]:
         head, tail = deck.text.split("\nread_data ", 1)
         read, rest = ("read_data " + tail).split("\n", 1)
         t = time.process_time()
-        lmp = session._instance(folder)
+        lmp = instances.instance(folder)
         t = tick("instance (the idle one, reused)", t)
         for name, text in (("styles before read_data", head), ("read_data", read),
                            ("groups, fixes, thermo", rest),
@@ -158,7 +158,7 @@ def stages(nodes: int, repeats: int) -> dict[str, float]:
             t = tick(name, t)
         lmp.gather_atoms("x", 1, 3)
         t = tick("positions (gather_atoms)", t)
-        session._release(lmp, True)
+        instances.release(lmp, True)
         tick("clear (kept for the next session)", t)
     whole = []
     for _ in range(repeats):

@@ -372,19 +372,19 @@ def test_a_kept_instance_gives_the_bits_of_a_new_one():
     # same rows matched by atom ID.
     from lammps import LMP_STYLE_LOCAL, LMP_TYPE_ARRAY
 
-    from lmpnet.engines.lammps import session
+    from lmpnet.engines.lammps import instances, session
     from lmpnet.engines.lammps.deck import Deck
     from lmpnet.engines.lammps.options import LammpsOptions
     from lmpnet.engines.lammps.output import align_bonds
     from lmpnet.engines.lammps.relax_deck import axes
 
-    session._close_idle()
+    instances.close_idle()
     net, law = SESSION_CASES["2D quartic"][0](), "quartic"
     fresh = lmpnet.relax(net, law)
-    assert len(session._IDLE) == 1
-    kept = session._IDLE[0][1]
+    assert len(instances.IDLE) == 1
+    kept = instances.IDLE[0][1]
     again = lmpnet.relax(net, law)
-    assert len(session._IDLE) == 1 and session._IDLE[0][1] is kept
+    assert len(instances.IDLE) == 1 and instances.IDLE[0][1] is kept
     _same_bits(fresh, again)
     opts = LammpsOptions.from_kwargs({})
     with session.Session(net, Springs.of(net, law), again.positions, opts) as live:

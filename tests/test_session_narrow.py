@@ -18,7 +18,8 @@ import pytest
 import lmpnet
 from lmpnet.engines.lammps import library
 from lmpnet.engines.lammps.output import align_bonds, read_atoms
-from lmpnet.engines.lammps.session import Session, _batches, _keys, scope
+from lmpnet.engines.lammps.parts import batches, keys
+from lmpnet.engines.lammps.session import Session, scope
 from lmpnet.failure import load_to_failure
 from lmpnet.network import derivation
 
@@ -103,14 +104,14 @@ def test_batches_turn_off_exactly_the_lost_springs():
     edges = network.edges
     for seed, fraction in ((0, 0.02), (1, 0.3), (2, 0.9), (3, 1.0)):
         lost = np.random.default_rng(seed).random(len(edges)) < fraction
-        batches = _batches(edges[lost], edges[~lost], network.n_nodes)
+        groups = batches(edges[lost], edges[~lost], network.n_nodes)
         off = np.zeros(len(edges), dtype=bool)
-        for atoms in batches:
+        for atoms in groups:
             inside = np.zeros(network.n_nodes, dtype=bool)
             inside[atoms] = True
             off |= inside[edges[:, 0]] & inside[edges[:, 1]]
         np.testing.assert_array_equal(off, lost)
-        assert len(batches) <= max(1, int(lost.sum()))
+        assert len(groups) <= max(1, int(lost.sum()))
 
 
 def test_lmp_replays_a_narrowed_session_bit_for_bit(tmp_path):
@@ -137,7 +138,7 @@ def test_lmp_replays_a_narrowed_session_bit_for_bit(tmp_path):
     atoms = read_atoms(tmp_path / "step2.atoms", network.n_nodes)["positions"]
     np.testing.assert_array_equal(atoms[nodes], state.positions)
     table = _dump_rows(tmp_path / "step2.bonds")
-    table = table[~np.isin(_keys(table[:, :2].astype(np.int64) - 1, network.n_nodes), cut)]
+    table = table[~np.isin(keys(table[:, :2].astype(np.int64) - 1, network.n_nodes), cut)]
     bonds = align_bonds(table, nodes[part.edges])
     np.testing.assert_array_equal(bonds["tensions"], state.bond_forces)
     np.testing.assert_array_equal(bonds["lengths"], state.bond_lengths)

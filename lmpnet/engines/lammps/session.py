@@ -14,21 +14,14 @@ The results are the bits of a fresh data file per minimization: LAMMPS reads a d
 ``%.17g`` coordinates to the same doubles that ``scatter_atoms`` sets, the bond list is built in
 the same order, and no pair style means the box (shrink-wrapped) changes no force.
 
-**A periodic cell** (2D only, no bending: :class:`~lmpnet.network.Network`) is sheared by
-tilting it: each sheared state's network is a new object with a new tilt, and one session
-serves them all (:meth:`Session.fits`: the same network in another tilt). Before a start in
-another tilt the session runs ``change_box all xy final TILT units box`` (the tilt reduced as
-in a data file), sets every atom to its unwrapped start, image flags 0, and remaps them once
-(``displace_atoms all move 0 0 0 units box``); positions come back unwrapped from ``x`` and
-``image`` (:func:`~lmpnet.engines.lammps.placement.unwrapped`, a dump's ``xu yu`` bit for
-bit), and ``run 0`` follows every minimization, as in the deck. The relaxation from the data
-file's start is the files path's bit for bit; a later start is not: ``read_data`` stores each
-atom's remap (``Domain::remap``: to the cell's fractional coordinates, wrapped, and back), while
-every command that moves atoms in memory (``displace_atoms``, ``change_box``, ``read_dump``)
-passes them through the fractional coordinates once more: a round-off difference (~1e-15 in
-the start; in the sheared minima 1e-14 harmonic, 1e-12 quartic at 2900 nodes, against error
-bounds of 1e-9 to 1e-7; measured, docs/lammps-notes.md), far below the solvers' bounds
-(tests/test_periodic.py).
+**A periodic cell** (2D, no bending) is sheared by tilting it: one session serves the network
+in every tilt (:meth:`Session.fits`). Before a start in another tilt the session runs
+``change_box all xy final TILT units box``, sets every atom to its unwrapped start with image
+flags 0 and remaps them once (``displace_atoms all move 0 0 0``); positions come back unwrapped
+(:func:`~lmpnet.engines.lammps.placement.unwrapped`) and ``run 0`` follows every minimization,
+as in the deck. The first relaxation is the files path's bit for bit, later ones to round-off
+(every in-memory move passes the atoms through the cell's fractional coordinates once more
+than ``read_data`` does; measured in docs/lammps-notes.md, far below the solvers' bounds).
 
 **The deck stays the truth.** :meth:`Session.write_deck` writes the whole sequence the session
 ran as one deck: the set-up, then per step the move of the atoms (nothing when they are where
@@ -53,19 +46,16 @@ break: :func:`lmpnet.network.derivation` says of what) continues the session of 
 bits, tested), the nodes it lost stay as atoms without springs. Not for tables, angles or
 periodic cells (a new session then).
 
-On one rank a closed session's ``lammps`` instance is not closed but cleared (``clear``) and
-kept for the next session (:func:`_instance`, :func:`_release`); an instance that raised a
-LAMMPS error is closed.
+A closed session's instance goes back to :mod:`~lmpnet.engines.lammps.instances` (cleared and
+kept for the next session on one rank; closed after a LAMMPS error).
 """
 
 from __future__ import annotations
 
-import atexit
 import contextlib
 import contextvars
 import ctypes
 import dataclasses
-import os
 import shutil
 import tempfile
 import time
@@ -74,7 +64,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lmpnet.engines.lammps import library, parallel
+from lmpnet.engines.lammps import instances, parallel, parts, replay
 from lmpnet.engines.lammps.datafile import check_closest_images
 from lmpnet.engines.lammps.deck import Deck
 from lmpnet.engines.lammps.options import LammpsOptions
@@ -84,7 +74,6 @@ from lmpnet.engines.lammps.placement import (
     same_but_tilt,
     shear_strain,
     unwrapped,
-    write_positions,
 )
 from lmpnet.engines.lammps.relax_deck import (
     DATA_FILE,
@@ -94,18 +83,14 @@ from lmpnet.engines.lammps.relax_deck import (
     axes,
     check_table_start,
     minimize_blocks,
-    output_blocks,
-    restore_blocks,
     rewrap_blocks,
     setup_deck,
-    shear_blocks,
-    state_coordinates,
     tilt_blocks,
 )
 from lmpnet.engines.lammps.tables import table_range
 from lmpnet.errors import LammpsError
 from lmpnet.geometry import centre_y
-from lmpnet.network import Network, derivation
+from lmpnet.network import Network
 from lmpnet.springs import Springs
 
 __all__ = ["Session", "scope", "session_for", "usable"]
@@ -200,7 +185,7 @@ class Session:
             self.log_offset = 0
             self.healthy = True  # no LAMMPS error: the instance may serve the next session
             t = time.perf_counter()
-            self.lmp = _instance(self.folder)
+            self.lmp = instances.instance(self.folder)
             self._commands(self.setup_text)
             # the set-up's seconds, counted in the first minimization's timings
             self.pending = {"write": write, "lammps": time.perf_counter() - t}
@@ -224,7 +209,7 @@ class Session:
     def close(self) -> None:
         """Close the instance and remove the session's folder (idempotent)."""
         if self.lmp is not None:
-            _release(self.lmp, self.healthy)
+            instances.release(self.lmp, self.healthy)
             self.lmp = None
         if self.folder is not None:
             parallel.on_root(shutil.rmtree, self.folder, ignore_errors=True)
@@ -270,16 +255,10 @@ class Session:
                 or springs.law != self.springs.law or _setup_key(opts) != _setup_key(self.opts)
                 or self.written["table_max"] is not None):  # fmt: skip
             return None
-        nodes = edges = None
-        whole = network
-        while whole is not self.network:
-            found = derivation(whole)
-            if found is None:
-                return None
-            whole, n, e = found
-            nodes, edges = (n, e) if nodes is None else (n[nodes], e[edges])
-        if nodes is None:
+        found = parts.within(network, self.network)
+        if found is None:
             return None
+        nodes, edges = found
         same = all(np.array_equal(getattr(springs, c), getattr(self.springs, c)[edges])
                    for c in ("c2", "c4", "lt"))  # fmt: skip
         return (nodes, edges) if same else None
@@ -296,12 +275,10 @@ class Session:
         lost[edges] = False
         at = self.rows[self.network.edges]  # by atom ID - 1
         if lost.any():
-            deck = Deck().add("cut_bonds", label=f"cut{len(self.steps)}", count=int(lost.sum()))
-            for batch in _batches(at[lost], at[~lost], self.root.n_nodes):
-                deck.add("cut_batch", ids=tuple(int(i) + 1 for i in batch))
-            self._commands(deck.text)
-            self.steps.append(("cut", deck.text))
-            self.cut = np.concatenate([self.cut, _keys(at[lost], self.root.n_nodes)])
+            text = parts.cut_deck(f"cut{len(self.steps)}", at[lost], at[~lost], self.root.n_nodes)
+            self._commands(text)
+            self.steps.append(("cut", text))
+            self.cut = np.concatenate([self.cut, parts.keys(at[lost], self.root.n_nodes)])
         types = dataclasses.replace(self.written["types"],
                                     of_edge=self.written["types"].of_edge[edges])  # fmt: skip
         self.written = {**self.written, "types": types}
@@ -384,7 +361,7 @@ class Session:
             table = np.concatenate(comm.allgather(table))
         if self.cut.size:  # turned-off bonds are still listed, with meaningless values
             ids = table[:, :2].astype(np.int64) - 1
-            table = table[~np.isin(_keys(ids, self.root.n_nodes), self.cut)]
+            table = table[~np.isin(parts.keys(ids, self.root.n_nodes), self.cut)]
         edges = self.rows[self.network.edges]  # by atom ID - 1
         if self.order is None:
             self.order = _stored_order(edges)
@@ -407,36 +384,7 @@ class Session:
         for name in (DATA_FILE, TABLE_FILE):
             if (self.folder / name).exists():
                 shutil.copyfile(self.folder / name, folder / name)
-        needed = {s[1] for s in self.steps if s[0] in ("restore", "shear") and s[1]}
-        network = self.network
-        dim, periodic, kept = network.dim, network.periodic, state_coordinates(network)
-        deck = Deck()
-        deck.blocks.append(self.setup_text)
-        if "start" in needed:
-            deck.add("store_state", name="start", coordinates=kept)
-        for step in self.steps:
-            kind = step[0]
-            if kind == "minimize":
-                _, label, text, per_bond = step
-                deck.blocks.append(text)
-                output_blocks(deck, label, network, per_bond)
-                if label in needed:
-                    deck.add("store_state", name=label, coordinates=kept)
-            elif kind == "cut":
-                deck.blocks.append(step[1])
-            elif kind == "cutoff":
-                deck.blocks.append(f"comm_modify     cutoff {step[1]!r}\n")
-            elif kind == "tilt":
-                tilt_blocks(deck, step[1])
-            elif kind == "restore":
-                restore_blocks(deck, f"from_{step[1]}_{step[2]}", step[1], dim, periodic)
-            elif kind == "shear":
-                _, origin, gamma, y_c, label = step
-                shear_blocks(deck, label, gamma, y_c, dim, origin, periodic)
-            elif kind == "read_dump":  # a periodic cell's: read as unwrapped, remapped as read
-                _, name, positions = step
-                write_positions(folder / name, positions, periodic)
-                deck.add("read_positions", file=name, coordinates=axes("", dim))
+        deck = replay.session_deck(self.setup_text, self.steps, self.network, folder)
         (folder / DECK_FILE).write_text(deck.text)
         return folder / DECK_FILE
 
@@ -540,68 +488,6 @@ class Session:
                               "read past its table; raise table_max")  # fmt: skip
 
 
-_IDLE: list[tuple[int, object]] = []
-"""At most one ``(process id, cleared lammps instance)``, kept by :func:`_release` for the next
-session (one rank only): ``clear`` and two commands cost 0.6 ms, a new instance and its
-``close`` 2.4 ms (measured). ``clear`` resets everything a deck sets; the variables ``dir`` and
-``quote`` and the log file, which outlive it, are set again by :func:`_instance`."""
-
-_FORKED: list[tuple[int, object]] = []
-"""A forked process's copy of its parent's kept instance: never used, never closed."""
-
-
-def _instance(folder: Path):
-    """A ``lammps`` instance logging to ``folder``'s log, with ``dir`` = ``folder``: the idle
-    one when there is one, else a new one (``-var dir``, as ``lmp -var dir`` runs the deck)."""
-    log = folder / LOG_FILE
-    if _IDLE and _IDLE[0][0] != os.getpid():  # a forked child: the parent's copy, kept
-        _FORKED.append(_IDLE.pop())  # alive and untouched (deleting it would close it)
-    if _IDLE:
-        lmp = _IDLE.pop()[1]
-        try:
-            lmp.commands_string(f"log {_word(log)}\nvariable dir delete\n"
-                                f"variable dir index {_word(folder)}\n")  # fmt: skip
-            return lmp
-        except Exception:
-            with contextlib.suppress(Exception):
-                lmp.close()
-    return library.lammps_class()(
-        comm=parallel.world(),
-        cmdargs=["-screen", "none", "-log", str(log), "-nocite", "-var", "dir", str(folder)],
-    )
-
-
-def _release(lmp, healthy: bool) -> None:
-    """Keep ``lmp`` cleared for the next session (healthy, one rank, none kept yet), else
-    close it."""
-    if healthy and parallel.world() is None and not _IDLE:
-        try:
-            lmp.commands_string("clear\nlog none\n")
-            _IDLE.append((os.getpid(), lmp))
-            return
-        except Exception:
-            pass
-    with contextlib.suppress(Exception):
-        lmp.close()
-
-
-@atexit.register
-def _close_idle() -> None:
-    while _IDLE:
-        kept = _IDLE.pop()
-        if kept[0] != os.getpid():
-            _FORKED.append(kept)
-            continue
-        with contextlib.suppress(Exception):
-            kept[1].close()
-
-
-def _word(path: Path) -> str:
-    """``path`` as one word of a LAMMPS command (double-quoted; :func:`setup_deck` refuses
-    folders with a double quote or a line break)."""
-    return f'"{path}"'
-
-
 def _keep_log(log: Path) -> str:
     kept = Path(tempfile.mkdtemp(prefix="lmpnet-failed-")) / LOG_FILE
     shutil.copyfile(log, kept)
@@ -623,36 +509,6 @@ def _stored_order(edges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     A guess, used only when the rows' atom IDs equal ``ids`` (else they are matched by ID)."""
     index = np.argsort(edges[:, 0], kind="stable")
     return index, (edges[index] + 1).astype(float)
-
-
-def _keys(pairs: np.ndarray, n: int) -> np.ndarray:
-    """``(L,)`` one int64 key per unordered pair of atom indices (``(L, 2)``)."""
-    return np.minimum(pairs[:, 0], pairs[:, 1]) * n + np.maximum(pairs[:, 0], pairs[:, 1])
-
-
-def _batches(lost: np.ndarray, kept: np.ndarray, n: int) -> list[np.ndarray]:
-    """Atom groups turning off exactly the bonds ``lost`` and none of ``kept`` (``(L, 2)``,
-    ``(K, 2)`` atom indices): ``delete_bonds GROUP multi`` turns off every bond with both atoms
-    in the group, so a group holds the atoms of lost bonds and no kept bond. Greedy: the lost
-    bonds at one end of a kept bond inside the group wait for the next group (a lost bond alone
-    never holds a kept one: a network has no edge twice)."""
-    batches, todo = [], np.arange(len(lost))
-    while todo.size:
-        batch = todo
-        while len(batch) > 1:
-            inside = np.zeros(n, dtype=bool)
-            inside[lost[batch].ravel()] = True
-            clash = inside[kept[:, 0]] & inside[kept[:, 1]]
-            if not clash.any():
-                break
-            waits = np.zeros(n, dtype=bool)
-            waits[kept[clash, 0]] = True
-            stays = ~waits[lost[batch]].any(axis=1)
-            stays[0] |= not stays.any()
-            batch = batch[stays]
-        batches.append(np.unique(lost[batch]))
-        todo = np.setdiff1d(todo, batch)
-    return batches
 
 
 def _local(values, columns: int) -> np.ndarray:
