@@ -1,9 +1,11 @@
 # ruff: noqa: E402  (imports follow the one-thread environment set-up)
 """lmpnet's LAMMPS path against peer solvers, at equal accuracy.
 
-Install the peers first (the benchmark runs without them and says so in its tables)::
+Install the peers first (the benchmark runs without them and says so in its tables). jax-md
+runs in the benchmark's own process, so it goes into the environment that has lmpnet (and
+LAMMPS's Python module)::
 
-    /tmp/venv/bin/pip install jax-md          # jax-md 0.2.29 with jax/jaxlib 0.10.2 (CPU)
+    .venv/bin/pip install jax-md==0.2.29 jax==0.10.2 jaxlib==0.10.2   # CPU wheels
     apt-get install -y python3-petsc4py python3-numpy python3-scipy   # Debian 12: PETSc 3.18.5
 
 Debian's petsc4py runs under the system ``/usr/bin/python3`` (not the venv) once ``PETSC_DIR``
@@ -11,8 +13,9 @@ names its PETSc build; the benchmark takes ``$PETSC_DIR``, else ``--petsc-dir``,
 ``/usr/lib/petscdir/*/*-real`` that holds petsc4py.
 
 Networks: class II (seed 1) at the paper's size (50 x 58 = 2900 nodes) and at 316 x 316 =
-99856 nodes, both spring laws. Solvers, every one starting from the network's initial positions
-with the boundary nodes held (except the second LAMMPS row):
+99856 nodes, both spring laws. Solvers, every one starting from the network's
+``start_positions`` (its positions with the held nodes at their ``held_positions``, the lattice
+sites) with the held nodes held there (except the second LAMMPS row):
 
 - **LAMMPS (cg)**: ``lmpnet.relax(net, law, "lammps", ftol=tol)``, lmpnet's defaults (cg, exact
   bond styles, per-bond output, recovery); the whole call is timed (data file, LAMMPS, parsing
@@ -153,7 +156,7 @@ def node_error(x: np.ndarray, ref: np.ndarray) -> float:
 def stability_limit(springs: Springs, net) -> float:
     """``2 / sqrt(lambda)``: velocity Verlet's stable step for unit masses at the start, with
     ``lambda`` the Gershgorin bound of :meth:`lmpnet.springs.Springs.hessian_bound`."""
-    return float(2.0 / np.sqrt(springs.hessian_bound(net.positions)))
+    return float(2.0 / np.sqrt(springs.hessian_bound(net.start_positions)))
 
 
 class Case:
@@ -280,7 +283,7 @@ class Fire:
         self.jnp = jnp
         self.case = case
         self.dt_start, self.dt_max = dt_start, dt_max
-        self.start = jnp.asarray(net.positions)
+        self.start = jnp.asarray(net.start_positions)
 
         def compile_all():
             init_c = jax.jit(init).lower(self.start).compile()
@@ -290,7 +293,7 @@ class Fire:
 
         (self._init, self._run, state), self.compile_wall, self.compile_cpu = timed(compile_all)
         inner = net.interior
-        reference = s.forces(net.positions)[inner]
+        reference = s.forces(net.start_positions)[inner]
         self.port_error = float(
             np.abs(np.asarray(state.force)[inner] - reference).max() / np.abs(reference).max()
         )
@@ -392,7 +395,7 @@ class Petsc:
         s, net = self.case.springs, self.case.net
         path_in, path_out = self.folder / "in.npz", self.folder / "out.npz"
         path_out.unlink(missing_ok=True)
-        np.savez(path_in, start=net.positions, held=net.boundary, edges=net.edges, c2=s.c2,
+        np.savez(path_in, start=net.start_positions, held=net.boundary, edges=net.edges, c2=s.c2,
                  c4=s.c4, lt=s.lt, atol=atol, max_it=PETSC_MAX_IT, factor=self.factor,
                  record=record)  # fmt: skip
         t0 = time.perf_counter()
@@ -570,7 +573,7 @@ def run_case(case: Case, tools: dict, args, clock) -> dict:
         "law": law,
         "repeats": repeats,
         "yardstick": case.yardstick,
-        "start_force_norm": interior_force(case.springs, case.net, case.net.positions)[2],
+        "start_force_norm": interior_force(case.springs, case.net, case.net.start_positions)[2],
         "floor": force_floor(case.springs, case.net, case.ref),
         "rows": {k: rows[k] for k in SOLVERS if k in rows},
     }
@@ -651,7 +654,7 @@ def position_mask_check(tools: dict, case: Case, steps: int) -> dict:
         x = np.asarray(state.position)
         norms.append(interior_force(case.springs, case.net, x)[2])
     point = case.point(0.0, float("nan"), float("nan"), steps, x)
-    held = np.abs(x[case.net.boundary] - case.net.positions[case.net.boundary]).max()
+    held = np.abs(x[case.net.boundary] - case.net.start_positions[case.net.boundary]).max()
     return {"network": case.label, "steps": steps, "dt_max": dt_max, "error": point["error"],
             "force_norm": point["force_norm"], "force_norms": norms,
             "held_moved": float(held)}  # fmt: skip
