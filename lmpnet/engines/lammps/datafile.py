@@ -24,6 +24,7 @@ order instead of at random (measured: 3x faster bond forces at 3e5 bonds).
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -189,18 +190,19 @@ def _first_use(of_edge: np.ndarray, n_types: int) -> tuple[np.ndarray, np.ndarra
     return new[of_edge], order
 
 
-def _rows(array: np.ndarray, specs: list[str]) -> str:
-    """Format the rows of a 2D array, column ``j`` with the ``%`` format ``specs[j]``, one ``%``
-    per chunk of :data:`ROWS_PER_CHUNK` rows (no loop per row). A column of exact zeros is written
-    as the literal ``0`` (the same number, parsed the same way, without a float conversion per
-    row: e.g. zero rest lengths and ``z``).
+def _rows(array: np.ndarray, specs: list[str]) -> Iterator[str]:
+    """The text of the rows of a 2D array, column ``j`` with the ``%`` format ``specs[j]``, as
+    chunks of :data:`ROWS_PER_CHUNK` rows, one ``%`` per chunk (no loop per row), for
+    ``writelines``: a section is never held whole as text (at 1e6 nodes the Bonds section is
+    ~90 MB of text). A column of exact zeros is written as the literal ``0`` (the same number,
+    parsed the same way, without a float conversion per row: e.g. zero rest lengths and ``z``).
     """
     zero = ~np.any(array != 0, axis=0)
     line = " ".join("0" if z else spec for spec, z in zip(specs, zero, strict=True)) + "\n"
-    kept = array[:, ~zero]
-    step = ROWS_PER_CHUNK
-    return "".join((line * len(part)) % tuple(part.ravel().tolist())
-                   for part in (kept[s : s + step] for s in range(0, len(kept), step)))  # fmt: skip
+    kept = ~zero
+    for s in range(0, len(array), ROWS_PER_CHUNK):
+        part = array[s : s + ROWS_PER_CHUNK][:, kept]
+        yield (line * len(part)) % tuple(part.ravel().tolist())
 
 
 def periodic_box(network: Network) -> np.ndarray:
@@ -300,25 +302,25 @@ def write_data(
             coeffs = types.coefficients()
             table = np.column_stack([np.arange(1, types.n_types + 1), coeffs])
             out.write(f"\nBond Coeffs # {types.style}\n\n")
-            out.write(_rows(table, ["%d"] + ["%.17g"] * coeffs.shape[1]))
+            out.writelines(_rows(table, ["%d"] + ["%.17g"] * coeffs.shape[1]))
         if bending is not None:
             table = np.column_stack([np.arange(1, len(angle_coeffs) + 1), angle_coeffs])
             out.write("\nAngle Coeffs # harmonic\n\n")
-            out.write(_rows(table, ["%d", "%.17g", "%.17g"]))
+            out.writelines(_rows(table, ["%d", "%.17g", "%.17g"]))
         out.write(f"\nAtoms # {'bond' if bending is None else 'angle'}\n\n")
         atom_type = np.where(network.boundary, HELD_TYPE, INTERIOR_TYPE)
         atoms = np.column_stack([np.arange(1, n + 1), np.ones(n, dtype=np.int64), atom_type])
         z = () if network.dim == 3 else (np.zeros(n),)  # 2D: z = 0
         atom_rows = np.column_stack([atoms.astype(np.int64).astype(float), x, *z])
-        out.write(_rows(atom_rows, ["%d", "%d", "%d", "%.17g", "%.17g", "%.17g"]))
+        out.writelines(_rows(atom_rows, ["%d", "%d", "%d", "%.17g", "%.17g", "%.17g"]))
         out.write("\nBonds\n\n")
         bonds = np.column_stack([np.arange(1, e + 1), types.of_edge, network.edges + 1])
-        out.write(_rows(bonds, ["%d"] * 4))
+        out.writelines(_rows(bonds, ["%d"] * 4))
         if bending is not None:
             ids = np.arange(1, bending.n_angles + 1)
             angles = np.column_stack([ids, of_angle, bending.angles + 1])
             out.write("\nAngles\n\n")
-            out.write(_rows(angles, ["%d"] * 5))
+            out.writelines(_rows(angles, ["%d"] * 5))
     return path
 
 
