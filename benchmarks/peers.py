@@ -22,7 +22,10 @@ sites) with the held nodes held there (except the second LAMMPS row):
   and lmpnet's residual check).
 - **LAMMPS (start=harmonic)**: the same with ``start="harmonic"``: LAMMPS starts from the exact
   minimum of the harmonic (``c2``, zero rest length) springs, one sparse LU (scipy) inside the
-  relax call, so counted in its time (``timings["start"]``, reported). For the harmonic law
+  relax call, so counted in its time (``timings["start"]``, reported). Every lmpnet run is
+  cold: the reference engine's cache of LU factors (``lmpnet.engines.reference._LU``, which
+  would hand the yardstick's factorization to this start and to the exact solve) is emptied
+  before it, as the peers factorize in every run. For the harmonic law
   that start is the answer (the yardstick is the same LU) and LAMMPS only confirms it.
 - **exact sparse solve** (harmonic): ``lmpnet.relax(net, "harmonic", "reference")``, one sparse
   LU of the interior Laplacian (scipy); the whole call. For the quartic law the same engine's
@@ -109,6 +112,7 @@ import numpy as np
 from _common import fmt, markdown_table, median, save_json, timed
 
 import lmpnet
+from lmpnet.engines import reference
 from lmpnet.relaxation import force_floor, interior_force
 from lmpnet.springs import Springs, spring_energy
 
@@ -203,6 +207,10 @@ class Case:
 
 
 def lmpnet_run(case: Case, engine: str, tol: float, cap: float, start="positions") -> dict:
+    """One timed ``lmpnet.relax``, cold: the reference engine's cache of ``L_II`` factors is
+    emptied first, else the yardstick's factorization would be reused by the harmonic start and
+    the exact solve (and only their solves timed), while the peers factorize every run."""
+    reference._LU.clear()
     options = {"timeout": cap} if engine == "lammps" else {}
     r, wall, cpu = timed(lmpnet.relax, case.net, case.law, engine, ftol=tol, strict=False,
                          start=start, **options)  # fmt: skip
