@@ -29,6 +29,7 @@ alive through LAMMPS (results unchanged: the factor is only reused by later shea
 
     python benchmarks/relax_memory.py --nodes 1000            # class II, 1e6 nodes (~4 GB)
     python benchmarks/relax_memory.py --nodes 316 --drop-lu   # 1e5, without the cached LU
+    python benchmarks/relax_memory.py --nodes 1000 --ftol 1e-7 --no-per-bond   # scaling.py's
     python benchmarks/relax_memory.py --nodes 1000 --json results/relax_memory.json
 
 Prints one table (MB); ``--json`` appends the record to a JSON list.
@@ -196,6 +197,8 @@ def main(argv=None) -> int:
     p.add_argument("--nodes", type=int, default=1000, help="n of an n x n lattice")
     p.add_argument("--law", default="harmonic")
     p.add_argument("--start", default="harmonic")
+    p.add_argument("--ftol", type=float, default=None, help="relax's ftol (default: its own)")
+    p.add_argument("--no-per-bond", action="store_true", help="per_bond=False (scaling.py's)")
     p.add_argument("--drop-lu", action="store_true", help="empty the LU cache after the start")
     p.add_argument("--tracemalloc", action="store_true", help="Python-side peaks per stage")
     p.add_argument("--interval", type=float, default=0.005, help="RSS sampling period, s")
@@ -212,7 +215,10 @@ def main(argv=None) -> int:
     stages.thread.start()
     t0 = time.perf_counter()
     net = lmpnet.make_network(args.kind, seed=1, nx=args.nodes, ny=args.nodes)
-    result = lmpnet.relax(net, args.law, start=args.start)
+    options = {} if args.ftol is None else {"ftol": args.ftol}
+    if args.no_per_bond:
+        options["per_bond"] = False
+    result = lmpnet.relax(net, args.law, start=args.start, **options)
     wall = time.perf_counter() - t0
     stages.done.set()
     stages.thread.join()

@@ -11,9 +11,14 @@ clock, rank 0):
 - ``start (exact solve)``: with ``--start harmonic`` (default), ``relax(..., start="harmonic")``
   first solves the harmonic (``c2``) problem exactly (one sparse LU, scipy's SuperLU): the
   answer for the harmonic law, which LAMMPS then confirms, and a start for the quartic law;
-- ``write``: data file and deck (``Relaxed.timings["write"]``);
-- ``LAMMPS set-up + output``: instance, ``read_data``, ``init``, the dumps
-  (``timings["lammps"]`` minus the minimization loop);
+- ``session set-up``: the LAMMPS session's construction, once per network (data file,
+  instance, ``read_data``; :class:`lmpnet.engines.lammps.session.Session`), which the engine's
+  per-attempt timings leave out: ``timings["total"]`` minus ``write``, ``lammps`` and ``parse``
+  (also the engine's own residual check); absent (``—``) in records from before sessions;
+- ``write``: the deck and the start set in memory (``Relaxed.timings["write"]``; before
+  sessions: the data file and deck);
+- ``LAMMPS set-up + output``: ``timings["lammps"]`` minus the minimization loop (before
+  sessions: instance, ``read_data``, ``init`` and the dumps);
 - ``minimize``: LAMMPS's own ``Loop time`` lines;
 - ``parse``: the dumps and the log read back;
 - ``check``: springs.py's residual and the ``Relaxed`` (``relax`` wall minus ``timings["total"]``);
@@ -69,6 +74,7 @@ from _common import fmt, loop_time, machine, markdown_table, save_json
 STAGES = (
     "generate",
     "start (exact solve)",
+    "session set-up",
     "write",
     "LAMMPS set-up + output",
     "minimize",
@@ -124,6 +130,7 @@ def run_case(kind: str, law: str, n: int, args) -> dict:
     relaxed_peak = _peak_mb()  # this rank's peak up to here: generate + relax
     stages |= {
         "start (exact solve)": tim.get("start", 0.0),
+        "session set-up": tim["total"] - tim["write"] - tim["lammps"] - tim["parse"],
         "write": tim["write"],
         "LAMMPS set-up + output": tim["lammps"] - loop,
         "minimize": loop,
@@ -242,6 +249,11 @@ def _exponent(records, key) -> float:
     return float(np.polyfit(n, y, 1)[0])
 
 
+def _stage(r: dict, stage: str) -> float:
+    """A record's seconds in ``stage``; 0 for a stage it predates (``session set-up``)."""
+    return r["stages"].get(stage, 0.0)
+
+
 def _case(r: dict) -> tuple:
     """(class, law, start, ranks): the series a record belongs to."""
     return (r["class"], r["law"], r.get("start", "harmonic"), r["ranks"])
@@ -261,7 +273,7 @@ def report(records: list[dict], meta: dict, out: Path) -> None:
                 *_case(r),
                 r["n_nodes"],
                 r["n_edges"],
-                *(fmt(s[k], ".3g") for k in STAGES),
+                *(fmt(s.get(k), ".3g") for k in STAGES),
                 fmt(r["total"], ".3g"),
                 f"{100 * r['python'] / r['total']:.1f}",
                 f"{r['peak_mb']:.0f}",
@@ -300,7 +312,10 @@ def report(records: list[dict], meta: dict, out: Path) -> None:
         fits.append(
             [
                 *g,
-                *(fmt(_exponent(sub, lambda r, k=k: r["stages"][k]), ".2f") for k in STAGES),
+                *(
+                    fmt(_exponent(sub, lambda r, k=k: r["stages"].get(k, 0.0)), ".2f")
+                    for k in STAGES
+                ),
                 fmt(_exponent(sub, lambda r: r["total"]), ".2f"),
                 fmt(_exponent(sub, lambda r: r["peak_mb"]), ".2f"),
             ]
@@ -396,10 +411,12 @@ def plot(records: list[dict], path: Path) -> None:
         sub = sorted((r for r in records if _case(r) == case), key=lambda r: r["n_nodes"])
         n = [r["n_nodes"] for r in sub]
         for stage in STAGES:
-            y = [max(r["stages"][stage], 1e-4) for r in sub]
+            have = [r for r in sub if stage in r["stages"]]  # older records lack new stages
+            if not have:
+                continue
             ax_t.loglog(
-                n,
-                y,
+                [r["n_nodes"] for r in have],
+                [max(r["stages"][stage], 1e-4) for r in have],
                 "o-" if case[3] == 1 else "s--",
                 ms=3,
                 label=f"{stage} ({case[3]} rank{'s' * (case[3] > 1)})",
