@@ -11,14 +11,15 @@ clock, rank 0):
 - ``start (exact solve)``: with ``--start harmonic`` (default), ``relax(..., start="harmonic")``
   first solves the harmonic (``c2``) problem exactly (one sparse LU, scipy's SuperLU): the
   answer for the harmonic law, which LAMMPS then confirms, and a start for the quartic law;
-- ``session set-up``: the LAMMPS session's construction, once per network (data file,
-  instance, ``read_data``; :class:`lmpnet.engines.lammps.session.Session`), which the engine's
-  per-attempt timings leave out: ``timings["total"]`` minus ``write``, ``lammps`` and ``parse``
-  (also the engine's own residual check); absent (``—``) in records from before sessions;
-- ``write``: the deck and the start set in memory (``Relaxed.timings["write"]``; before
-  sessions: the data file and deck);
-- ``LAMMPS set-up + output``: ``timings["lammps"]`` minus the minimization loop (before
-  sessions: instance, ``read_data``, ``init`` and the dumps);
+- ``session set-up``: ``timings["total"]`` minus ``write``, ``lammps`` and ``parse``: the
+  engine's own residual check, and, in the committed records (measured before the engine
+  counted it), the LAMMPS session's construction (data file, instance, ``read_data``); since
+  then the first minimization's ``write`` and ``lammps`` hold the session's set-up; absent
+  (``—``) in records from before sessions;
+- ``write``: the data file (once per session), the deck and the start set in memory
+  (``Relaxed.timings["write"]``);
+- ``LAMMPS set-up + output``: ``timings["lammps"]`` minus the minimization loop (the instance,
+  ``read_data``, ``init`` and the read-back; before sessions the dumps);
 - ``minimize``: LAMMPS's own ``Loop time`` lines;
 - ``parse``: the dumps and the log read back;
 - ``check``: springs.py's residual and the ``Relaxed`` (``relax`` wall minus ``timings["total"]``);
