@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import _workers  # noqa: F401  (first: starts the workers' server, whose imports overlap ours)
 import matplotlib
 
 matplotlib.use("Agg")
@@ -37,7 +38,8 @@ from lmpnet.generate import make_network
 from lmpnet.network import Network
 from lmpnet.records import Realization, mapping_to_record, stage_network
 from lmpnet.relaxation import Relaxed
-from lmpnet.scene import Scene, load_scene, plan, run_realization
+from lmpnet.run.realization import realization_of
+from lmpnet.scene import Scene, load_scene
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -152,18 +154,6 @@ def relaxed_state(result: Mapping[str, Any]) -> Relaxed:
     return Realization(f"seed {result['seed']}", "ok", arrays, attrs, {}).relaxed()
 
 
-_SCENES: dict[str, Scene] = {}
-
-
-def realize(text: str, seed: int) -> dict[str, Any]:
-    """One realization of the scene ``text``: ``run_realization(scene, plan(scene), seed)``
-    (module level: :func:`lmpnet.ensemble.map_tasks` workers import it by name)."""
-    if text not in _SCENES:
-        _SCENES[text] = load_scene(text)
-    scene = _SCENES[text]
-    return run_realization(scene, plan(scene), seed)
-
-
 def with_options(args: argparse.Namespace, scene: Scene) -> Scene:
     """``scene`` (one point, no sweep) with the command-line options: ``network.seed``,
     ``network.realizations`` and, with ``--quick``, the class's :data:`QUICK_SIZE`."""
@@ -194,7 +184,7 @@ def study(args: argparse.Namespace, *names: str) -> dict[str, list[Point]]:
         points[name] = [(with_options(args, s), setting) for s, setting in swept]
     texts = [s.to_toml() for name in names for s, _ in points[name]]
     tasks = list(dict.fromkeys((text, seed) for text in texts for seed in args.seeds))
-    outcomes = map_tasks(realize, tasks, args.processes, desc=" + ".join(names))
+    outcomes = map_tasks(realization_of, tasks, args.processes, desc=" + ".join(names))
     done = dict(zip(tasks, outcomes, strict=True))
     return {
         name: [

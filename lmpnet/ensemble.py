@@ -22,11 +22,11 @@ from typing import Any
 
 from tqdm.auto import tqdm
 
-from lmpnet import scheduler
+from lmpnet import cache, scheduler
 from lmpnet.checks import check_seeds
 from lmpnet.errors import ConvergenceError
 from lmpnet.generate import make_network
-from lmpnet.relaxation import Relaxed, relax
+from lmpnet.relaxation import Relaxed
 
 __all__ = ["map_tasks", "relax_ensemble"]
 
@@ -86,10 +86,11 @@ def map_tasks(
 def _relax_one(
     kind: str, seed: int, params: Mapping[str, Any], law: str, engine: str, options: Mapping
 ) -> Relaxed:
-    """Build and relax one realization; a :class:`ConvergenceError` names its seed."""
+    """Build and relax one realization (through the opt-in :mod:`lmpnet.cache`); a
+    :class:`ConvergenceError` names its seed."""
     network = make_network(kind, seed=seed, **params)
     try:
-        return relax(network, law, engine, **options)
+        return cache.relaxed(network, law, engine, **options)
     except ConvergenceError as error:
         raise ConvergenceError(f"seed {seed}: {error}", error.result) from None
 

@@ -4,11 +4,16 @@ Everything that runs work in parallel goes through here: :func:`lmpnet.ensemble.
 (results in memory, in task order; :func:`lmpnet.sweep.modulus_sweep` uses it) and
 :func:`lmpnet.run.run_scene` (outcomes as they finish, into a store).
 
-- :func:`pool` gives a :class:`~concurrent.futures.ProcessPoolExecutor` of ``spawn`` workers,
-  started once per size and kept for the next calls (a worker costs seconds to start: a fresh
-  interpreter imports lmpnet and LAMMPS). The workers do not import the calling script (a plain
-  script needs no ``__main__`` guard) and start with SIGINT blocked (:class:`WorkerProcess`):
-  Ctrl-C reaches the parent only, which stops them (:func:`stop`).
+- :func:`pool` gives a :class:`~concurrent.futures.ProcessPoolExecutor` of workers, started
+  once per size and kept for the next calls. A worker is forked from multiprocessing's *fork
+  server*, a fresh interpreter that has imported :data:`PRELOAD` (lmpnet, its scenes and runs)
+  once: a worker starts in milliseconds, not the seconds a fresh interpreter takes to import
+  lmpnet, and the parent is never forked (a LAMMPS/MPI library initialized in the parent, or its
+  threads, never reach a worker). :func:`start_server` starts the server ahead of the first
+  pool, so that its imports overlap the caller's. Where there is no fork server (Windows) the
+  workers are ``spawn`` ones. The workers do not import the calling script (a plain script
+  needs no ``__main__`` guard) and start with SIGINT blocked (:class:`WorkerProcess`): Ctrl-C
+  reaches the parent only, which stops them (:func:`stop`).
 - :func:`outcomes` runs ``task(*args)`` for keyed tasks ``(key, *args)`` and yields
   ``(key, outcome)`` as they finish: in this process (``processes=1``), in a pool (a worker
   that dies is retried alone, so only the task that kills its worker fails), or on a Dask
@@ -22,9 +27,10 @@ Everything that runs work in parallel goes through here: :func:`lmpnet.ensemble.
 from __future__ import annotations
 
 import atexit
+import contextlib
 import math
 import multiprocessing
-import multiprocessing.context
+import multiprocessing.context as _context
 import os
 import signal
 import sys
@@ -40,8 +46,8 @@ from typing import Any
 from lmpnet.checks import check_integer
 
 __all__ = [
-    "CTRL_C", "CtrlC", "WorkerProcess", "check_processes", "failure_info", "outcomes", "pool",
-    "runner", "stop",
+    "CTRL_C", "PRELOAD", "CtrlC", "WorkerProcess", "check_processes", "failure_info", "outcomes",
+    "pool", "runner", "start_server", "stop",
 ]  # fmt: skip
 
 _POOLS: dict[int | tuple[int, str], ProcessPoolExecutor] = {}
@@ -67,33 +73,76 @@ def failure_info(error: BaseException, prefix: str = "") -> dict[str, str]:
     }
 
 
-class WorkerProcess(multiprocessing.context.SpawnProcess):
-    """A ``spawn`` worker that does not import the calling script and ignores Ctrl-C.
+PRELOAD = ("lmpnet.run",)
+"""The modules the fork server imports once, before it forks any worker: everything a scene's
+realization needs (:mod:`lmpnet.run` imports :mod:`lmpnet.scene`, the engines, the analysis)."""
 
-    A ``spawn`` child normally runs the parent's ``__main__`` file again (as ``__mp_main__``);
-    lmpnet's workers run lmpnet's own functions only, so the child is started while
-    ``sys.modules["__main__"]`` is an empty module (no file to run). SIGINT is *blocked* (not
-    ignored) in this thread while the child starts: the child inherits the blocked mask through
-    ``fork`` and ``exec`` and never acts on Ctrl-C, while a Ctrl-C that arrives in that window
-    stays pending for the parent and is delivered once the mask is restored.
+FORKSERVER = "forkserver" in multiprocessing.get_all_start_methods()
+"""Whether this platform has a fork server (POSIX); else the workers are ``spawn`` ones."""
+
+if FORKSERVER:
+    _Base, _BaseContext = _context.ForkServerProcess, _context.ForkServerContext
+else:
+    _Base, _BaseContext = _context.SpawnProcess, _context.SpawnContext
+
+
+@contextlib.contextmanager
+def _sigint_blocked():
+    """SIGINT blocked (not ignored) in this thread: a process started meanwhile inherits the
+    blocked mask through ``fork`` and ``exec``, and a Ctrl-C that arrives stays pending for
+    this process, delivered once the mask is restored."""
+    previous = None
+    if hasattr(signal, "pthread_sigmask"):
+        previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        if previous is not None:
+            signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+
+
+def start_server() -> None:
+    """Start the fork server now, if not running, and return at once: it imports
+    :data:`PRELOAD` in its own process while the caller goes on (a script calls this before its
+    own imports, so that both overlap). The server is started with SIGINT blocked, which every
+    worker forked from it inherits. Idempotent; nothing on a platform without a fork server."""
+    if not FORKSERVER:
+        return
+    from multiprocessing import forkserver
+
+    forkserver.set_forkserver_preload(list(PRELOAD))
+    main = sys.modules["__main__"]
+    sys.modules["__main__"] = types.ModuleType("__main__")  # the server imports no script
+    try:
+        with _sigint_blocked():
+            forkserver.ensure_running()
+    finally:
+        sys.modules["__main__"] = main
+
+
+class WorkerProcess(_Base):
+    """A worker that does not import the calling script and ignores Ctrl-C.
+
+    A ``spawn`` or fork-server child normally runs the parent's ``__main__`` file again (as
+    ``__mp_main__``); lmpnet's workers run lmpnet's own functions only, so the child is started
+    while ``sys.modules["__main__"]`` is an empty module (no file to run). SIGINT is blocked
+    while the child (and the fork server, :func:`start_server`) starts: the child never acts on
+    Ctrl-C.
     """
 
     @staticmethod
     def _Popen(process_obj):
+        start_server()
         main = sys.modules["__main__"]
         sys.modules["__main__"] = types.ModuleType("__main__")
-        previous = None
-        if hasattr(signal, "pthread_sigmask"):
-            previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
         try:
-            return multiprocessing.context.SpawnProcess._Popen(process_obj)
+            with _sigint_blocked():
+                return _Base._Popen(process_obj)
         finally:
             sys.modules["__main__"] = main
-            if previous is not None:
-                signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
-class _WorkerContext(multiprocessing.context.SpawnContext):
+class _WorkerContext(_BaseContext):
     Process = WorkerProcess
 
 

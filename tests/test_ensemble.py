@@ -113,3 +113,26 @@ def test_map_tasks_refuses_a_bad_process_count(processes):
 def test_docstring_example():
     result = doctest.testmod(lmpnet.ensemble, raise_on_error=False)
     assert result.attempted > 0 and result.failed == 0
+
+
+def _worker_state(_):
+    import os
+    import signal
+    import sys
+
+    return {
+        "blocked": signal.SIGINT in signal.pthread_sigmask(signal.SIG_BLOCK, set()),
+        "main_file": getattr(sys.modules["__main__"], "__file__", None),
+        "preloaded": all(m in sys.modules for m in lmpnet.scheduler.PRELOAD),
+        "parent": os.getppid(),
+    }
+
+
+@pytest.mark.skipif(not lmpnet.scheduler.FORKSERVER, reason="no fork server on this platform")
+def test_workers_come_from_the_fork_server_preloaded_with_ctrl_c_blocked():
+    import os
+
+    states = map_tasks(_worker_state, [(i,) for i in range(2)], processes=2, progress=False)
+    for state in states:
+        assert state["blocked"] and state["main_file"] is None and state["preloaded"]
+        assert state["parent"] != os.getpid()  # forked by the server, not by this process

@@ -21,7 +21,8 @@ from lmpnet.scheduler import failure_info
 from lmpnet.store import Realization, Store, realization_key
 
 __all__ = ["Task", "aggregate_scalars", "point_key", "point_scene", "read_realization",
-           "read_results", "realization_scalars", "realize", "scene_of", "tasks"]  # fmt: skip
+           "read_results", "realization_of", "realization_scalars", "realize", "scene_of",
+           "tasks"]  # fmt: skip
 
 Task = tuple[str, str, int]
 """One realization to compute: ``(key, scene text, seed)``; its outcome comes back by key."""
@@ -34,6 +35,15 @@ def scene_of(text: str) -> Scene:
     if text not in _SCENES:
         _SCENES[text] = load_scene(text)
     return _SCENES[text]
+
+
+def realization_of(text: str, seed: int) -> dict[str, Any]:
+    """``run_realization(scene, plan(scene), seed)`` of the scene ``text`` (loaded once per
+    process), errors raised: the task of :func:`lmpnet.ensemble.map_tasks` for a scene's
+    realizations in memory (a worker imports it by name, from a module the fork server has
+    preloaded)."""
+    scene = scene_of(text)
+    return run_realization(scene, plan(scene), seed)
 
 
 def realize(text: str, seed: int) -> tuple[str, dict[str, Any], float]:

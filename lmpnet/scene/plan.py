@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any
 
+from lmpnet import cache
 from lmpnet.checks import Check
 from lmpnet.errors import ConvergenceError
 from lmpnet.relaxation import relax, sessions
@@ -32,9 +33,18 @@ def _generate(scene, plan_, seed, state):
 
 def _relax(scene, plan_, seed, state):
     law, engine = scene.law.name, scene.engine.name
-    r = state["relaxed"] = relax(state["network"], law, engine, **plan_.relax_options)
+    # Through the opt-in cache (lmpnet.cache) only when no later stage uses the engine's session.
+    run = cache.relaxed if _reads_relaxed_state_only(plan_) else relax
+    r = state["relaxed"] = run(state["network"], law, engine, **plan_.relax_options)
     per_bond = ("bond_forces",) if plan_.needs_per_bond_output else ()
     return relaxed_to_mapping(r, network=False, per_bond=per_bond, extras=False)
+
+
+def _reads_relaxed_state_only(plan_) -> bool:
+    """Whether every measure of ``plan_`` reads the relaxed state only (no shear, failure or
+    rigidity stage, which goes on in the relaxation's LAMMPS session)."""
+    stages = set(plan_.realization_stages)
+    return all(m.effect is None for m in MEASURES.values() if stages & set(m.run))
 
 
 _CORE = {"generate": ("build the seed's network (build_network); always", _generate),
