@@ -3,9 +3,13 @@
 Each script runs in a process of its own (``python examples/NAME.py --out DIR``, its defaults:
 10 realizations, the paper's sizes, every local core), one after the other; its wall time and the
 CPU time of it and its workers (``resource.getrusage(RUSAGE_CHILDREN)``) are recorded, and the
-load average before and after. The paper's stages are the groups below; the totals per group and
-overall go to ``results/whole_paper.{md,json}`` and a bar chart of every script's wall time to
-``results/whole_paper.png``.
+load average before and after. The scripts share their relaxations through :mod:`lmpnet.cache`
+(``LMPNET_RELAX_CACHE`` set to a folder that is empty when the run starts and deleted after it:
+a network relaxed by one script with the same law and options is not relaxed again by the
+next, and every relaxation the paper needs is computed once within the time measured);
+``--no-cache`` runs every script on its own. The paper's stages are the groups below; the
+totals per group and overall go to ``results/whole_paper.{md,json}`` and a bar chart of every
+script's wall time to ``results/whole_paper.png``.
 
 Usage::
 
@@ -13,6 +17,7 @@ Usage::
     python benchmarks/whole_paper.py --extra         # and the other figure scripts
     python benchmarks/whole_paper.py --quick         # every script with --quick (a smoke run)
     python benchmarks/whole_paper.py --only fig6_shear_modulus failure_shear
+    python benchmarks/whole_paper.py --no-cache      # no relaxation shared between scripts
 """
 
 from __future__ import annotations
@@ -21,6 +26,7 @@ import argparse
 import json
 import os
 import resource
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -51,14 +57,18 @@ EXTRA = {
 }  # fmt: skip
 
 
-def run_script(name: str, out: Path, quick: bool) -> dict:
-    """Run ``examples/NAME.py`` once; its wall and CPU seconds and return code."""
+def run_script(name: str, out: Path, quick: bool, cache: Path | None = None) -> dict:
+    """Run ``examples/NAME.py`` once (sharing relaxations through ``cache`` if given); its wall
+    and CPU seconds and return code."""
     command = [sys.executable, str(EXAMPLES / f"{name}.py"), "--out", str(out)]
     if quick:
         command.append("--quick")
+    env = {k: v for k, v in os.environ.items() if k != "LMPNET_RELAX_CACHE"}
+    if cache is not None:
+        env["LMPNET_RELAX_CACHE"] = str(cache)
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t = time.perf_counter()
-    done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True)
+    done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, env=env)
     wall = time.perf_counter() - t
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
@@ -68,14 +78,16 @@ def run_script(name: str, out: Path, quick: bool) -> dict:
     return record
 
 
-def report(records: list[dict], stages: dict, load: dict) -> str:
+def report(records: list[dict], stages: dict, load: dict, cache: bool = False) -> str:
     """The markdown summary: one row per script, then the stage totals."""
     by_name = {r["script"]: r for r in records}
+    shared = ("relaxations shared between the scripts (lmpnet.cache, empty at the start)"
+              if cache else "no relaxation shared between the scripts")  # fmt: skip
     lines = [
         "# The whole paper, timed (benchmarks/whole_paper.py)",
         "",
         f"Load average (1, 5, 15 min) before {load['start']}, after {load['end']}; "
-        f"{os.cpu_count()} cores.",
+        f"{os.cpu_count()} cores; {shared}.",
         "",
         "| stage | script | wall (s) | CPU (s) | ok |",
         "| --- | --- | ---: | ---: | --- |",
@@ -123,6 +135,8 @@ def main(argv=None) -> None:
     parser.add_argument("--extra", action="store_true", help="also the other figure scripts")
     parser.add_argument("--quick", action="store_true", help="every script with --quick")
     parser.add_argument("--only", nargs="+", default=None, help="these scripts only")
+    parser.add_argument("--no-cache", action="store_true",
+                        help="share no relaxation between the scripts")  # fmt: skip
     parser.add_argument("--out", type=Path, default=None, help="results folder")
     parser.add_argument("--figures", type=Path, default=None,
                         help="where the scripts write (default: a temporary folder)")  # fmt: skip
@@ -135,15 +149,19 @@ def main(argv=None) -> None:
     figures = args.figures or Path(tempfile.mkdtemp(prefix="whole-paper-"))
     load = {"start": [round(v, 2) for v in os.getloadavg()]}
     records = []
+    cache = None if args.no_cache else Path(tempfile.mkdtemp(prefix="whole-paper-cache-"))
     for names in stages.values():
         for name in names:
-            records.append(run_script(name, figures, args.quick))
+            records.append(run_script(name, figures, args.quick, cache))
             print(f"{name}: {records[-1]['wall']:.1f} s wall, {records[-1]['cpu']:.1f} s CPU"
                   + ("" if records[-1]["returncode"] == 0 else " FAILED"), flush=True)  # fmt: skip
     load["end"] = [round(v, 2) for v in os.getloadavg()]
+    if cache is not None:
+        shutil.rmtree(cache, ignore_errors=True)
     (out / "whole_paper.json").write_text(json.dumps(
-        {"load": load, "quick": args.quick, "records": records}, indent=1))  # fmt: skip
-    text = report(records, stages, load)
+        {"load": load, "quick": args.quick, "cache": cache is not None, "records": records},
+        indent=1))  # fmt: skip
+    text = report(records, stages, load, cache is not None)
     (out / "whole_paper.md").write_text(text)
     figure(records, stages, out / "whole_paper.png")
     print(text)

@@ -94,10 +94,17 @@ def network(args: argparse.Namespace, kind: str, seed: int | None = None, **over
 
 
 def ensemble(args: argparse.Namespace, kind: str, law: str = "harmonic", seeds=None, **overrides):
-    """The relaxed realizations of class ``kind``, on the LAMMPS engine."""
+    """The relaxed realizations of class ``kind``, on the LAMMPS engine.
+
+    The scripts read the relaxed positions only (lengths, stretches), so LAMMPS's per-bond
+    output is not asked for (``per_bond = False``: the tensions are the law's at the relaxed
+    lengths; the positions are the same bits): the relaxations are then the very calls of the
+    scenes that measure lengths, stretches or pores, which :mod:`lmpnet.cache` can share.
+    """
     return relax_ensemble(
         kind, args.seeds if seeds is None else seeds, law=law, engine="lammps",
-        processes=args.processes, progress=True, **params(args, kind, **overrides),
+        processes=args.processes, progress=True, relax_options={"per_bond": False},
+        **params(args, kind, **overrides),
     )  # fmt: skip
 
 

@@ -35,6 +35,7 @@ import os
 import signal
 import sys
 import threading
+import time
 import traceback
 import types
 from collections import deque
@@ -183,6 +184,32 @@ def _shutdown_pools() -> None:
     for kept in _POOLS.values():
         kept.shutdown(cancel_futures=True)
     _POOLS.clear()
+    _stop_server()
+
+
+def _stop_server(timeout: float = 5.0) -> None:
+    """Ask the fork server to exit and wait for it (at most ``timeout`` seconds): its CPU time
+    and its workers' (which it has waited for) then count in this process's
+    ``RUSAGE_CHILDREN``, as a ``spawn`` worker's did. Left to exit alone if it does not (a
+    worker of someone else's pool still holds it)."""
+    if not FORKSERVER:
+        return
+    from multiprocessing import forkserver, util
+
+    server = forkserver._forkserver  # no public way to stop it without blocking
+    with server._lock:
+        pid, alive = server._forkserver_pid, server._forkserver_alive_fd
+        address = server._forkserver_address
+        if pid is None or alive is None:
+            return
+        os.close(alive)  # the server exits once every holder of this pipe's end has closed it
+        server._forkserver_alive_fd = server._forkserver_pid = server._forkserver_address = None
+        if isinstance(address, str) and not util.is_abstract_socket_namespace(address):
+            with contextlib.suppress(OSError):
+                os.unlink(address)
+        deadline = time.monotonic() + timeout
+        while not os.waitpid(pid, os.WNOHANG)[0] and time.monotonic() < deadline:
+            time.sleep(0.005)
 
 
 class CtrlC:

@@ -136,3 +136,31 @@ def test_workers_come_from_the_fork_server_preloaded_with_ctrl_c_blocked():
     for state in states:
         assert state["blocked"] and state["main_file"] is None and state["preloaded"]
         assert state["parent"] != os.getpid()  # forked by the server, not by this process
+
+
+def test_the_workers_cpu_time_counts_in_the_parents_children_at_exit(tmp_path):
+    """A benchmark times a script's workers by RUSAGE_CHILDREN: the fork server, which waits
+    for its workers, is waited for at exit."""
+    import resource
+    import subprocess
+    import sys
+
+    script = tmp_path / "busy.py"
+    script.write_text(
+        "import time\n"
+        "from lmpnet.ensemble import map_tasks\n"
+        "def busy(seconds):\n"
+        "    t = time.process_time()\n"
+        "    while time.process_time() - t < seconds:\n"
+        "        pass\n"
+        "    return time.process_time() - t\n"
+        "if __name__ == '__main__':\n"
+        "    import busy as module\n"
+        "    print(sum(map_tasks(module.busy, [(0.5,), (0.5,)], 2, progress=False)))\n"
+    )
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    done = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True,
+                          text=True, check=True)  # fmt: skip
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    assert cpu >= float(done.stdout.split()[-1]) >= 1.0
