@@ -3,8 +3,9 @@
 Each realization is relaxed (harmonic springs, zero rest length, LAMMPS), then sheared in steps
 of 0.02; after every step each spring stretched past ``l1 / l0 = 2.5`` breaks and the network
 relaxes again, until none is past (lmpnet.failure.load_to_failure, run through a scene's
-``failure`` measure). The loading stops once the interior no longer joins the held bottom row
-to the held top row: the strain at which the network loses rigidity. Left: the shear stress
+``failure`` measure; the three classes' realizations share one pool of workers). The loading
+stops once the interior no longer joins the held bottom row to the held top row: the strain at
+which the network loses rigidity. Left: the shear stress
 against strain of every realization (dotted: rigidity lost); right: the fraction of springs
 broken. ``failure_shear.md`` has the numbers, with each run's certification margin (> 1: every
 break decision is farther from the threshold than the solver's error can reach).
@@ -14,17 +15,14 @@ break decision is farther from the threshold than the solver's error can reach).
 
 from __future__ import annotations
 
-import tempfile
-from pathlib import Path
-
 import _common
 import matplotlib.pyplot as plt
 import numpy as np
 
 from lmpnet import plot
-from lmpnet.run import read_results, run_scene
+from lmpnet.ensemble import map_tasks
+from lmpnet.run.realization import realization_of
 from lmpnet.scene import load_scene
-from lmpnet.store import Store
 
 KINDS = ("I", "III", "IV")
 FAILURE = {"threshold": 2.5, "step": 0.02, "max_strain": 3.0, "mode": "shear"}
@@ -44,30 +42,32 @@ def main(argv=None) -> None:
     args = _common.parse(__doc__.splitlines()[0], argv)
     fig, (left, right) = plt.subplots(1, 2, figsize=(12, 4.6), layout="constrained")
     rows = []
-    with tempfile.TemporaryDirectory() as folder:
-        for kind in KINDS:
-            path = Path(folder) / f"{kind}.h5"
-            report = run_scene(scene(args, kind), path, processes=args.processes)
-            if not report.ok:
-                raise SystemExit(report.text())
-            runs = [r["failure"] for r in read_results(Store(path))]
-            n_edges = [r["generate"]["n_edges"] for r in read_results(Store(path))]
-            color = plot.CLASS_COLORS[kind]
-            for i, (run, e) in enumerate(zip(runs, n_edges, strict=True)):
-                label = _common.LABELS[kind] if i == 0 else None
-                left.plot(run["strains"], run["curve"], color=color, lw=0.9, label=label)
-                left.axvline(run["rigidity_lost_at"], color=color, ls=":", lw=0.6)
-                broken = np.searchsorted(np.sort(run["broken_strain"]), run["strains"], "right")
-                right.plot(run["strains"], broken / e, color=color, lw=0.9, label=label)
-            lost = np.array([r["rigidity_lost_at"] for r in runs])
-            broken = np.array([len(r["broken"]) / e for r, e in zip(runs, n_edges, strict=True)])
-            rows.append(
-                f"| {_common.LABELS[kind]} | {len(runs)} "
-                f"| {lost.mean():.3f} ± {lost.std(ddof=1):.3f} "
-                f"| {100 * broken.mean():.1f} ± {100 * broken.std(ddof=1):.1f} "
-                f"| {np.mean([r['relaxations'] for r in runs]):.0f} "
-                f"| {min(r['margin'] for r in runs):.3g} |"
-            )
+    # Every class's realizations in one pool, the costliest (IV) first: no core idles while a
+    # class's last realization finishes. Each is its scene's run_realization, as run_scene's.
+    texts = {kind: scene(args, kind).to_toml() for kind in KINDS}
+    tasks = [(texts[kind], seed) for kind in ("IV", "III", "I") for seed in args.seeds]
+    done = dict(zip(tasks, map_tasks(realization_of, tasks, args.processes, desc="failure"),
+                    strict=True))  # fmt: skip
+    for kind in KINDS:
+        results = [done[texts[kind], seed] for seed in args.seeds]
+        runs = [r["failure"] for r in results]
+        n_edges = [r["generate"]["n_edges"] for r in results]
+        color = plot.CLASS_COLORS[kind]
+        for i, (run, e) in enumerate(zip(runs, n_edges, strict=True)):
+            label = _common.LABELS[kind] if i == 0 else None
+            left.plot(run["strains"], run["curve"], color=color, lw=0.9, label=label)
+            left.axvline(run["rigidity_lost_at"], color=color, ls=":", lw=0.6)
+            broken = np.searchsorted(np.sort(run["broken_strain"]), run["strains"], "right")
+            right.plot(run["strains"], broken / e, color=color, lw=0.9, label=label)
+        lost = np.array([r["rigidity_lost_at"] for r in runs])
+        broken = np.array([len(r["broken"]) / e for r, e in zip(runs, n_edges, strict=True)])
+        rows.append(
+            f"| {_common.LABELS[kind]} | {len(runs)} "
+            f"| {lost.mean():.3f} ± {lost.std(ddof=1):.3f} "
+            f"| {100 * broken.mean():.1f} ± {100 * broken.std(ddof=1):.1f} "
+            f"| {np.mean([r['relaxations'] for r in runs]):.0f} "
+            f"| {min(r['margin'] for r in runs):.3g} |"
+        )
     left.set_xlabel("shear strain gamma")
     left.set_ylabel("shear stress sigma_xy (virial, k)")  # 2D: force per length, in k
     left.plot([], [], color="0.4", ls=":", lw=0.8, label="rigidity lost (one per realization)")
