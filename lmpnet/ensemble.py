@@ -2,15 +2,18 @@
 
 :func:`relax_ensemble` builds ``make_network(kind, seed=s, **params)`` for every seed ``s`` and
 relaxes it with :func:`lmpnet.relax`; :func:`map_tasks` is the general form (one call per
-argument tuple), used also by :mod:`lmpnet.sweep`. Calls run in the
-pool of :func:`lmpnet.scheduler.pool` (``spawn`` workers: a LAMMPS/MPI library already loaded
-in the parent is never forked; kept for the next ensemble of the same size; they do not import
-the calling script, so no ``__main__`` guard is needed, and ignore Ctrl-C, which stops them
-from the parent) and come back in the order of the tasks, whatever order they finish in.
+argument tuple), used also by :mod:`lmpnet.sweep`. Calls run in the pool of
+:func:`lmpnet.scheduler.pool` (workers forked from a fork server that has imported lmpnet once:
+a LAMMPS/MPI library already loaded in the parent is never forked; kept for the next ensemble
+of the same size; they do not import the calling script, so no ``__main__`` guard is needed,
+and ignore Ctrl-C, which stops them from the parent) and come back in the order of the tasks,
+whatever order they finish in.
 Each realization depends on its seed only, so the same seeds give the same results bit for
 bit, in one process or many.
 
-Results are returned in memory; for a results store, resume and Dask clusters see :mod:`lmpnet.run`.
+:func:`relax_ensemble` relaxes through the opt-in :mod:`lmpnet.cache` (off unless
+``LMPNET_RELAX_CACHE`` is set). Results are returned in memory; for a results store, resume and
+Dask clusters see :mod:`lmpnet.run`.
 """
 
 from __future__ import annotations

@@ -36,8 +36,9 @@ def test_every_input_of_a_relaxation_is_in_the_key(net):
     base = key(net, "harmonic", "lammps")
     moved = net.positions.copy()
     moved[5, 0] = np.nextafter(moved[5, 0], np.inf)  # one ulp of one coordinate
+    nudged = dataclasses.replace(net, positions=moved)
     other = {
-        "one ulp of a position": key(dataclasses.replace(net, positions=moved), "harmonic", "lammps"),
+        "one ulp of a position": key(nudged, "harmonic", "lammps"),
         "the seed": key(dataclasses.replace(net, seed=4), "harmonic", "lammps"),
         "the law": key(net, "quartic", "lammps"),
         "the engine": key(net, "harmonic", "reference"),

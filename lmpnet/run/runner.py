@@ -7,7 +7,7 @@
    run's provenance, or opened to resume (a store of another scene is refused; the
    realizations it holds are skipped; failures are computed again);
 2. each missing realization (:func:`lmpnet.run.realization.tasks`) runs in a worker of
-   :mod:`lmpnet.scheduler` (in this process, local ``spawn`` workers, or a Dask cluster) and
+   :mod:`lmpnet.scheduler` (in this process, local workers, or a Dask cluster) and
    is committed by this process as soon as it comes back; a failure is committed as one;
 3. the ensemble stages (:func:`lmpnet.run.summarize`) run on what the store holds, then the
    store is consolidated and, when the scene measures ``figures``, its PNGs drawn.
