@@ -12,6 +12,7 @@ Usage::
 
     python benchmarks/examples_speed.py --old /work/wt-old --new . failure_shear fig6_shear_modulus
     python benchmarks/examples_speed.py --old ../old --repeats 3 fig6_shear_modulus
+    python benchmarks/examples_speed.py --old ../old failure_shear:1 fig6_shear_modulus:3
 
 Results go to ``results/examples_speed.{json,md}`` (``--out`` for another folder).
 """
@@ -102,7 +103,8 @@ def report(results: list[dict], checkouts: dict[str, Path], extra: list[str]) ->
 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("scripts", nargs="+", help="example scripts (names without .py)")
+    parser.add_argument("scripts", nargs="+",
+                        help="example scripts (without .py; NAME:N: N repeats)")  # fmt: skip
     parser.add_argument("--old", type=Path, required=True, help="checkout A (the before)")
     parser.add_argument("--new", type=Path, default=Path(__file__).resolve().parents[1],
                         help="checkout B (default: this one)")  # fmt: skip
@@ -112,7 +114,8 @@ def main(argv=None) -> None:
     args = parser.parse_args(argv)
     checkouts = {"old": args.old.resolve(), "new": args.new.resolve()}
     extra = [] if args.processes is None else ["--processes", str(args.processes)]
-    results = [compare(checkouts, s, args.repeats, extra) for s in args.scripts]
+    runs = [(s.partition(":")[0], int(s.partition(":")[2] or args.repeats)) for s in args.scripts]
+    results = [compare(checkouts, name, repeats, extra) for name, repeats in runs]
     args.out.mkdir(parents=True, exist_ok=True)
     record = {"checkouts": {k: str(v) for k, v in checkouts.items()}, "extra": extra,
               "cores": os.cpu_count(), "results": results}  # fmt: skip

@@ -112,13 +112,45 @@ def start_server() -> None:
     from multiprocessing import forkserver
 
     forkserver.set_forkserver_preload(list(PRELOAD))
+    with _no_script(), _sigint_blocked():  # the server imports no script
+        forkserver.ensure_running()
+
+
+@contextlib.contextmanager
+def _no_script():
+    """``sys.modules["__main__"]`` an empty module meanwhile: a child started now has no script
+    to run again."""
     main = sys.modules["__main__"]
-    sys.modules["__main__"] = types.ModuleType("__main__")  # the server imports no script
+    sys.modules["__main__"] = types.ModuleType("__main__")
     try:
-        with _sigint_blocked():
-            forkserver.ensure_running()
+        yield
     finally:
         sys.modules["__main__"] = main
+
+
+def _nothing() -> None:
+    """The probe's task (:func:`_wait_until_ready`)."""
+
+
+_READY: set[int] = set()
+"""The fork servers (by pid) known to have finished their imports."""
+
+
+def _wait_until_ready() -> None:
+    """Wait, Ctrl-C free, until the fork server has imported :data:`PRELOAD`: it forks a
+    probe that does nothing. Until then a worker's start waits for the server, with SIGINT
+    blocked; a Ctrl-C delivered as that start returns would leave the new worker unknown to its
+    pool, alive. Interrupted here, only the probe is left, which exits by itself."""
+    from multiprocessing import forkserver
+
+    pid = forkserver._forkserver._forkserver_pid  # no public way to ask whether it is ready
+    if pid is None or pid in _READY:
+        return
+    probe = _context.ForkServerProcess(target=_nothing, daemon=True)
+    with _no_script():
+        probe.start()
+    probe.join()
+    _READY.add(pid)
 
 
 class WorkerProcess(_Base):
@@ -128,19 +160,17 @@ class WorkerProcess(_Base):
     ``__mp_main__``); lmpnet's workers run lmpnet's own functions only, so the child is started
     while ``sys.modules["__main__"]`` is an empty module (no file to run). SIGINT is blocked
     while the child (and the fork server, :func:`start_server`) starts: the child never acts on
-    Ctrl-C.
+    Ctrl-C. A fork-server worker starts once the server is ready (:func:`_wait_until_ready`),
+    so that the start, SIGINT blocked, lasts milliseconds.
     """
 
     @staticmethod
     def _Popen(process_obj):
-        start_server()
-        main = sys.modules["__main__"]
-        sys.modules["__main__"] = types.ModuleType("__main__")
-        try:
-            with _sigint_blocked():
-                return _Base._Popen(process_obj)
-        finally:
-            sys.modules["__main__"] = main
+        if FORKSERVER:
+            start_server()
+            _wait_until_ready()
+        with _no_script(), _sigint_blocked():
+            return _Base._Popen(process_obj)
 
 
 class _WorkerContext(_BaseContext):
