@@ -38,18 +38,21 @@ def scene(args, kind: str):
     return load_scene("\n".join(lines).replace("'", '"'))
 
 
-def main(argv=None) -> None:
-    args = _common.parse(__doc__.splitlines()[0], argv)
-    fig, (left, right) = plt.subplots(1, 2, figsize=(12, 4.6), layout="constrained")
-    rows = []
-    # Every class's realizations in one pool, the costliest (IV) first: no core idles while a
-    # class's last realization finishes. Each is its scene's run_realization, as run_scene's.
+def realizations(args) -> dict[str, list[dict]]:
+    """Each class's realizations (``run_realization`` dicts, in seed order), all in one pool,
+    the costliest class (IV) first: no core idles while a class's last realization finishes."""
     texts = {kind: scene(args, kind).to_toml() for kind in KINDS}
     tasks = [(texts[kind], seed) for kind in ("IV", "III", "I") for seed in args.seeds]
     done = dict(zip(tasks, map_tasks(realization_of, tasks, args.processes, desc="failure"),
                     strict=True))  # fmt: skip
-    for kind in KINDS:
-        results = [done[texts[kind], seed] for seed in args.seeds]
+    return {kind: [done[texts[kind], seed] for seed in args.seeds] for kind in KINDS}
+
+
+def main(argv=None) -> None:
+    args = _common.parse(__doc__.splitlines()[0], argv)
+    fig, (left, right) = plt.subplots(1, 2, figsize=(12, 4.6), layout="constrained")
+    rows = []
+    for kind, results in realizations(args).items():
         runs = [r["failure"] for r in results]
         n_edges = [r["generate"]["n_edges"] for r in results]
         color = plot.CLASS_COLORS[kind]
