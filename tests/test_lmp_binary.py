@@ -183,41 +183,70 @@ def test_mpiexec_two_ranks_keep_every_angle(bent, tmp_path):
 # -- a session's deck: the whole sequence it ran, replayed --------------------------------------
 
 
-def _session_sequence(law: str, network: lmpnet.Network, folder):
-    """Relax, shear modulus (two shears from the relaxed state), two continued strains, all in
-    one LAMMPS session; its deck written to ``folder``. Returns the states in step order."""
+def _session_sequence(law: str, network: lmpnet.Network, folder, more: float = 0.01):
+    """Relax, shear modulus (two shears from the relaxed state), two continued strains (0.01,
+    then ``more``), all in one LAMMPS session; its deck written to ``folder``. Returns the
+    states in step order."""
     from lmpnet.engines.lammps.session import scope
     from lmpnet.shear import shear, shear_modulus
 
     with scope() as sessions:
         modulus = shear_modulus(network, law, rigidity=False)
         first = shear(modulus.relaxed, 0.01)
-        second = shear(first, 0.01)
+        second = shear(first, more)
         assert len(sessions) == 1  # one instance for the five minimizations
         sessions[0].write_deck(folder)
     return [modulus.relaxed, *modulus.sheared, first, second]
 
 
+def _replayed_bit_for_bit(folder, network, states) -> None:
+    """``lmp -in relax.lmp`` in ``folder`` dumps every state's positions and per-bond rows."""
+    _run([*library.lmp_command(), "-in", "relax.lmp"], cwd=folder)
+    for n, state in enumerate(states, 1):
+        atoms = read_atoms(folder / f"step{n}.atoms", network.n_nodes)
+        bonds = read_bonds(folder / f"step{n}.bonds", network.edges)
+        np.testing.assert_array_equal(atoms["positions"], state.positions)
+        np.testing.assert_array_equal(bonds["tensions"], state.bond_forces)
+        np.testing.assert_array_equal(bonds["force_vectors"], state.extras["force_vectors"])
+
+
+REPLAYED = {
+    "held": lambda: lmpnet.make_network("II", seed=2, nx=14, ny=14),
+    # Periodic: each shear tilts the cell (change_box) and sets the unwrapped positions; class
+    # IV's atoms cross the cell's sides (image flags other than 0).
+    "periodic II": lambda: lmpnet.make_network("II", seed=2, nx=14, ny=14, periodic=True),
+    "periodic IV": lambda: lmpnet.make_network("IV", seed=2, n_nodes=200, side=13.0,
+                                               periodic=True),
+}  # fmt: skip
+
+
 @pytest.mark.parametrize("law", ["harmonic", "quartic"])
-def test_lmp_replays_a_session_bit_for_bit(law, tmp_path):
+@pytest.mark.parametrize("case", REPLAYED)
+def test_lmp_replays_a_session_bit_for_bit(case, law, tmp_path):
     # The session moved the atoms in memory; its deck says how (set from fix store/state, the
-    # shear formula): lmp -in of it reaches the same bits at every step.
-    network = lmpnet.make_network("II", seed=2, nx=14, ny=14)
+    # shear formula, a periodic cell's tilt and remap): lmp -in of it reaches the same bits at
+    # every step.
+    network = REPLAYED[case]()
     states = _session_sequence(law, network, tmp_path)
     deck = (tmp_path / "relax.lmp").read_text()
     assert "fix             step1 all store/state" in deck and deck.count("set             ") >= 3
-    _run([*library.lmp_command(), "-in", "relax.lmp"], cwd=tmp_path)
-    for n, state in enumerate(states, 1):
-        atoms = read_atoms(tmp_path / f"step{n}.atoms", network.n_nodes)
-        bonds = read_bonds(tmp_path / f"step{n}.bonds", network.edges)
-        np.testing.assert_array_equal(atoms["positions"], state.positions)
-        np.testing.assert_array_equal(bonds["tensions"], state.bond_forces)
+    if network.periodic:
+        assert deck.count("change_box      all xy final") == 4  # +g, -g, +0.01, +0.01 more
+        assert states[-1].network.tilt == pytest.approx(0.02 * network.box[1, 1], rel=1e-12)
+    _replayed_bit_for_bit(tmp_path, network, states)
 
 
 @pytest.mark.mpi
-def test_mpiexec_replays_a_session_within_the_error_bounds(tmp_path):
-    network = lmpnet.make_network("II", seed=2, nx=14, ny=14)
-    states = _session_sequence("harmonic", network, tmp_path)
+@pytest.mark.parametrize(("case", "more"), [("held", 0.01), ("periodic II", 0.01),
+                                            ("periodic II", 1.0)],
+                         ids=["held", "periodic", "periodic sheared by 1"])  # fmt: skip
+def test_mpiexec_replays_a_session_within_the_error_bounds(case, more, tmp_path):
+    # Sheared by 1 more, the springs outgrow the ghost cutoff of the relaxed cell: the deck
+    # widens it (comm_modify cutoff), and on two ranks every bond's atoms are still found.
+    network = REPLAYED[case]()
+    states = _session_sequence("harmonic", network, tmp_path, more)
+    if more > 0.5:
+        assert "comm_modify     cutoff" in (tmp_path / "relax.lmp").read_text().split("step4")[-1]
     command = [*library.mpiexec_command(2), *library.lmp_command(), "-in", "relax.lmp"]
     _run(command, cwd=tmp_path)
     for n, state in enumerate(states, 1):
@@ -231,13 +260,15 @@ def test_mpiexec_replays_a_session_within_the_error_bounds(tmp_path):
         assert np.linalg.norm(x - state.positions) <= bound
 
 
-def test_lmp_replays_starts_no_formula_expresses_bit_for_bit(tmp_path):
+@pytest.mark.parametrize("periodic", [False, True], ids=["held", "periodic"])
+def test_lmp_replays_starts_no_formula_expresses_bit_for_bit(periodic, tmp_path):
     # A stretched start (read_dump of the exact start) and a return to an earlier state (set
-    # from its fix store/state): the loading to failure and the recovery attempts do both.
+    # from its fix store/state): the loading to failure and the recovery attempts do both. A
+    # periodic cell's are unwrapped (xu yu), remapped once into the cell as the session does.
     from lmpnet.engines.lammps.session import scope
     from lmpnet.geometry import stretched_positions
 
-    network = lmpnet.make_network("II", seed=2, nx=12, ny=12)
+    network = lmpnet.make_network("II", seed=2, nx=12, ny=12, periodic=periodic)
     with scope() as sessions:
         first = lmpnet.relax(network, "quartic")
         stretched = lmpnet.relax(
@@ -248,9 +279,32 @@ def test_lmp_replays_starts_no_formula_expresses_bit_for_bit(tmp_path):
         sessions[0].write_deck(tmp_path)
     deck = (tmp_path / "relax.lmp").read_text()
     assert "read_dump" in deck and "fix             step1 all store/state" in deck
+    assert ("displace_atoms" in deck) == periodic
+    _replayed_bit_for_bit(tmp_path, network, (first, stretched, back))
+
+
+@pytest.mark.parametrize("law", ["harmonic", "quartic"])
+def test_a_periodic_scenes_deck_shears_as_the_session_bit_for_bit(law, tmp_path):
+    # write_relax_deck's shears (a scene's deck) of a periodic cell: the tilt of each sheared
+    # state, the shear formula from the kept unwrapped state, the remap: lmp -in of it reaches
+    # the session's bits for the modulus's shears and a continued stress-strain curve.
+    from lmpnet.engines.lammps.options import LammpsOptions
+    from lmpnet.engines.lammps.relax_deck import write_relax_deck
+    from lmpnet.shear import shear_modulus, stress_strain
+
+    network = REPLAYED["periodic IV"]()
+    g = 1e-3
+    shears = (("shear_plus", g, True), ("shear_minus", -g, True), ("strain_001", 0.01, True),
+              ("strain_002", 0.01, False))  # fmt: skip
+    with lmpnet.relaxation.sessions():
+        modulus = shear_modulus(network, law, gamma=g, rigidity=False)
+        curve = stress_strain(modulus.relaxed, [0.01, 0.02])
+    write_relax_deck(tmp_path, network, Springs.of(network, law), network.start_positions,
+                     1e-10, LammpsOptions.from_kwargs({}), shears=shears)  # fmt: skip
     _run([*library.lmp_command(), "-in", "relax.lmp"], cwd=tmp_path)
-    for n, state in enumerate((first, stretched, back), 1):
-        atoms = read_atoms(tmp_path / f"step{n}.atoms", network.n_nodes)
-        bonds = read_bonds(tmp_path / f"step{n}.bonds", network.edges)
-        np.testing.assert_array_equal(atoms["positions"], state.positions)
-        np.testing.assert_array_equal(bonds["tensions"], state.bond_forces)
+    states = [modulus.relaxed, *modulus.sheared, *curve.states]
+    for label, state in zip(["relax", *(s[0] for s in shears)], states, strict=True):
+        atoms = read_atoms(tmp_path / f"{label}.atoms", network.n_nodes)
+        bonds = read_bonds(tmp_path / f"{label}.bonds", network.edges)
+        np.testing.assert_array_equal(atoms["positions"], state.positions, err_msg=label)
+        np.testing.assert_array_equal(bonds["tensions"], state.bond_forces, err_msg=label)

@@ -14,7 +14,12 @@ from pathlib import Path
 
 import numpy as np
 
-from lmpnet.engines.lammps.datafile import bond_types, check_closest_images, write_data
+from lmpnet.engines.lammps.datafile import (
+    bond_types,
+    check_closest_images,
+    periodic_box,
+    write_data,
+)
 from lmpnet.engines.lammps.deck import Deck
 from lmpnet.engines.lammps.options import DAMPED, LammpsOptions
 from lmpnet.engines.lammps.tables import (
@@ -24,14 +29,15 @@ from lmpnet.engines.lammps.tables import (
     write_tables,
 )
 from lmpnet.errors import NetworkError, ParameterError
-from lmpnet.geometry import centre_y
+from lmpnet.geometry import centre_y, sheared_tilt
 from lmpnet.network import Network
 from lmpnet.springs import Springs
 from lmpnet.version import __version__
 
 __all__ = [
     "DATA_FILE", "DECK_FILE", "LOG_FILE", "TABLE_FILE", "check_table_start", "minimize_blocks",
-    "output_blocks", "setup_deck", "write_relax_deck",
+    "output_blocks", "restore_blocks", "rewrap_blocks", "setup_deck", "shear_blocks",
+    "state_coordinates", "tilt_blocks", "write_relax_deck",
 ]  # fmt: skip
 
 DATA_FILE, TABLE_FILE, DECK_FILE, LOG_FILE = (
@@ -52,6 +58,15 @@ THERMO = {
 def axes(prefix: str, dim: int) -> tuple[str, ...]:
     """``prefix`` + each axis name: ``axes("f", 2) == ("fx", "fy")``."""
     return tuple(prefix + a for a in "xyz"[:dim])
+
+
+def state_coordinates(network: Network) -> tuple[str, ...]:
+    """The coordinates a deck keeps of a state (``fix store/state``): ``x y [z]``, or for a
+    periodic cell the unwrapped ``xu yu`` (the wrapped ``x`` jump by a cell vector where an
+    atom crosses the cell's side; lmpnet's positions are the unwrapped ones)."""
+    if network.periodic:
+        return tuple(a + "u" for a in "xyz"[: network.dim])
+    return axes("", network.dim)
 
 
 def _check_folder_and_angles(folder: Path, network: Network, springs: Springs) -> None:
@@ -189,7 +204,10 @@ def write_relax_deck(
     from the relaxed state (``from_relaxed``) or from the state before it, then minimized with
     the same options, and dumped to ``LABEL.atoms`` and ``LABEL.bonds``: the shears of
     :func:`lmpnet.shear.shear_modulus` and the continuation of
-    :func:`lmpnet.shear.stress_strain`, in memory instead of a fresh data file each.
+    :func:`lmpnet.shear.stress_strain`, in memory instead of a fresh data file each. A periodic
+    cell is tilted first (``tilt += gamma L_y`` of the state it starts from,
+    :func:`lmpnet.geometry.sheared_tilt`; :func:`tilt_blocks`), every state is kept unwrapped
+    and the atoms are remapped after each move (:func:`shear_blocks`): the session's commands.
 
     The returned dict has ``deck`` (path), ``types`` (the :class:`BondTypes`), ``style``,
     ``table_max`` and ``table_error`` (per-bond energy error bound, tables only).
@@ -200,27 +218,62 @@ def write_relax_deck(
         minimize_blocks(deck, "relax", ftol, options)
     output_blocks(deck, "relax", network, options.per_bond)
     if shears:
-        if network.periodic or not minimize:
-            raise ParameterError("shears in a deck: for a relaxed network held at its boundary")
-        deck.add("store_relaxed", coordinates=axes("", network.dim))
+        if not minimize:
+            raise ParameterError("shears in a deck: for a relaxed network")
+        deck.add("store_relaxed", coordinates=state_coordinates(network))
+    periodic, cell, previous = network.periodic, network, None
     for label, gamma, from_relaxed in shears:
-        shear_blocks(deck, label, gamma, centre_y(network), network.dim,
-                     "relaxed" if from_relaxed else None)  # fmt: skip
+        origin = "relaxed" if from_relaxed else previous  # periodic: the kept state before
+        if periodic:  # tilted as lmpnet.relax tilts the network of the state sheared
+            base = network if from_relaxed else cell
+            cell = base.replace(tilt=sheared_tilt(base, gamma))
+            tilt_blocks(deck, periodic_box(cell)[1, 0])
+        shear_blocks(deck, label, gamma, centre_y(network), network.dim, origin, periodic)
         minimize_blocks(deck, label, ftol, options)
         output_blocks(deck, label, network, options.per_bond)
+        if periodic:
+            deck.add("store_state", name=label, coordinates=state_coordinates(network))
+            previous = label
     (folder / DECK_FILE).write_text(deck.text)
     written["deck"] = folder / DECK_FILE
     return written
 
 
-def shear_blocks(deck: Deck, label: str, gamma: float, y_c: float, dim: int, origin) -> Deck:
+def shear_blocks(
+    deck: Deck, label: str, gamma: float, y_c: float, dim: int, origin, periodic: bool = False
+) -> Deck:
     """Add ``x += gamma (y - y_c)`` of every atom, from the state kept by ``fix ORIGIN
     store/state 0 x y [z]`` (its other coordinates restored too), or from the atoms' current
-    positions (``origin=None``)."""
+    positions (``origin=None``). A ``periodic`` cell's states are unwrapped (``xu yu``, so an
+    ``origin`` is needed) and the atoms are remapped into the cell after (:func:`rewrap_blocks`)."""
+    if periodic and not origin:
+        raise ParameterError("a periodic cell's shear starts from a kept (unwrapped) state")
     x, y = (f"f_{origin}[1]", f"f_{origin}[2]") if origin else ("x", "y")
     deck.add("shear", label=label, gamma=float(gamma), y_c=float(y_c), x=x, y=y,
              origin=origin or "previous")  # fmt: skip
     if origin:
         for i, axis in enumerate("yz"[: dim - 1], 2):
             deck.add("restore", label=label, axis=axis, source=f"f_{origin}[{i}]")
+    if periodic:
+        rewrap_blocks(deck)
     return deck
+
+
+def restore_blocks(deck: Deck, label: str, origin: str, dim: int, periodic: bool) -> Deck:
+    """Add the move of every atom back to the state kept by ``fix ORIGIN store/state``."""
+    for i, axis in enumerate("xyz"[:dim], 1):
+        deck.add("restore", label=label, axis=axis, source=f"f_{origin}[{i}]")
+    if periodic:
+        rewrap_blocks(deck)
+    return deck
+
+
+def rewrap_blocks(deck: Deck) -> Deck:
+    """Add image flags 0 and one remap of every atom into the periodic cell: what ``read_data``
+    does to a data file's positions, after the positions were set to unwrapped values."""
+    return deck.add("rewrap")
+
+
+def tilt_blocks(deck: Deck, tilt: float) -> Deck:
+    """Add ``change_box all xy final TILT units box`` (the atoms are placed after it)."""
+    return deck.add("tilt", tilt=float(tilt))

@@ -14,42 +14,67 @@ The results are the bits of a fresh data file per minimization: LAMMPS reads a d
 ``%.17g`` coordinates to the same doubles that ``scatter_atoms`` sets, the bond list is built in
 the same order, and no pair style means the box (shrink-wrapped) changes no force.
 
+**A periodic cell** (2D, no bending) is sheared by tilting it: one session serves the network
+in every tilt (:meth:`Session.fits`). Before a start in another tilt the session runs
+``change_box all xy final TILT units box``, sets every atom to its unwrapped start with image
+flags 0 and remaps them once (``displace_atoms all move 0 0 0``); positions come back unwrapped
+(:func:`~lmpnet.engines.lammps.placement.unwrapped`) and ``run 0`` follows every minimization,
+as in the deck. The first relaxation is the files path's bit for bit, later ones to round-off
+(every in-memory move passes the atoms through the cell's fractional coordinates once more
+than ``read_data`` does; measured in docs/lammps-notes.md, far below the solvers' bounds).
+
 **The deck stays the truth.** :meth:`Session.write_deck` writes the whole sequence the session
 ran as one deck: the set-up, then per step the move of the atoms (nothing when they are where
 the last minimization left them; ``set`` from a ``fix store/state`` of an earlier state, or the
 shear ``x += gamma (y - y_c)`` of one, as an atom-style formula with the numbers inline; else a
 ``read_dump`` of the exact start), the ``minimize`` and the dumps. ``lmp -in`` of it reproduces
 the session's positions and per-bond rows bit for bit on one rank (tests/test_lmp_binary.py).
+A periodic cell's deck keeps its states unwrapped (``fix store/state 0 xu yu``), tilts the cell
+with the same ``change_box`` and remaps the atoms with the same ``set image`` and
+``displace_atoms`` (a ``read_dump`` of ``xu yu`` does both itself).
 
 Sessions are used through :func:`scope` (``with scope(): ...``): inside it, the engine's
 :func:`~lmpnet.engines.lammps.engine.relax` reuses the session of a network it relaxed before
-(same network object, springs and set-up options); outside, each relaxation has a session of
-its own (its recovery attempts share it). Periodic networks and runs with a ``workdir`` (whose
-every step keeps its own folder of files) use the files path of the engine instead.
+(same network object or periodic cell, springs and set-up options); outside, each relaxation
+has a session of its own (its recovery attempts share it). Runs with a ``workdir`` (whose every
+step keeps its own folder of files) use the files path of the engine instead.
 
-On one rank a closed session's ``lammps`` instance is not closed but cleared (``clear``) and
-kept for the next session (:func:`_instance`, :func:`_release`); an instance that raised a
-LAMMPS error is closed.
+A part of the network (``Network.keep_nodes``, as a loading to failure leaves it after every
+break: :func:`lmpnet.network.derivation` says of what) continues the session of the whole
+(:meth:`Session.narrow`): the springs it lost are turned off in memory with ``delete_bonds``
+(each bond list keeps its order, so the forces sum as from a data file of the part: the same
+bits, tested), the nodes it lost stay as atoms without springs. Not for tables, angles or
+periodic cells (a new session then).
+
+A closed session's instance goes back to :mod:`~lmpnet.engines.lammps.instances` (cleared and
+kept for the next session on one rank; closed after a LAMMPS error).
 """
 
 from __future__ import annotations
 
-import atexit
 import contextlib
 import contextvars
 import ctypes
-import os
+import dataclasses
 import shutil
 import tempfile
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 
-from lmpnet.engines.lammps import library, parallel
+from lmpnet.engines.lammps import instances, parallel, parts, replay
+from lmpnet.engines.lammps.datafile import check_closest_images
 from lmpnet.engines.lammps.deck import Deck
 from lmpnet.engines.lammps.options import LammpsOptions
 from lmpnet.engines.lammps.output import align_bonds, read_minimize_stats
+from lmpnet.engines.lammps.placement import (
+    lammps_tilt,
+    same_but_tilt,
+    shear_strain,
+    unwrapped,
+)
 from lmpnet.engines.lammps.relax_deck import (
     DATA_FILE,
     DECK_FILE,
@@ -58,21 +83,21 @@ from lmpnet.engines.lammps.relax_deck import (
     axes,
     check_table_start,
     minimize_blocks,
-    output_blocks,
+    rewrap_blocks,
     setup_deck,
-    shear_blocks,
+    tilt_blocks,
 )
 from lmpnet.engines.lammps.tables import table_range
 from lmpnet.errors import LammpsError
-from lmpnet.geometry import centre_y, sheared_positions
+from lmpnet.geometry import centre_y
 from lmpnet.network import Network
 from lmpnet.springs import Springs
 
 __all__ = ["Session", "scope", "session_for", "usable"]
 
 SCOPE_SIZE = 1
-"""Sessions kept open in one :func:`scope`: the oldest is closed when another opens (a loading
-to failure opens one per network its breaks leave; one instance's memory at a time)."""
+"""Sessions kept open in one :func:`scope`: the oldest is closed when another opens (one
+instance's memory at a time; a loading to failure narrows one session, :meth:`Session.narrow`)."""
 
 _SCOPE: contextvars.ContextVar[list | None] = contextvars.ContextVar("sessions", default=None)
 
@@ -97,9 +122,9 @@ def scope() -> Iterator[list]:
 
 
 def usable(network: Network, opts: LammpsOptions) -> bool:
-    """Whether a relaxation runs in a session: not periodic (its tilt and image flags go through
-    a data file), no ``workdir`` (every step keeps its own files there)."""
-    return not network.periodic and opts.workdir is None
+    """Whether a relaxation runs in a session: without a ``workdir`` (every step keeps its own
+    files there). ``network`` is kept for the callers: every network runs in one."""
+    return opts.workdir is None
 
 
 def session_for(network, springs, start, opts) -> tuple[Session, bool]:
@@ -108,7 +133,12 @@ def session_for(network, springs, start, opts) -> tuple[Session, bool]:
     sessions = _SCOPE.get()
     for session in sessions or ():
         if session.fits(network, springs, start, opts):
+            session.use(network, springs)
             return session, False
+    for session in sessions or ():
+        part = session.part(network, springs, opts)
+        if part is not None:
+            return session.narrow(network, springs, *part), False
     session = Session(network, springs, start, opts)
     if sessions is None:
         return session, True
@@ -135,22 +165,35 @@ class Session:
 
     def __init__(self, network: Network, springs: Springs, start, opts: LammpsOptions) -> None:
         self.network, self.springs, self.opts = network, springs, opts
+        self.root = network  # the network read; self.network is it or a part of it (narrow)
+        self.rows = np.arange(network.n_nodes)  # self.network's nodes as the root's (atom ID - 1)
+        self.cut = np.zeros(0, dtype=np.int64)  # edge keys (root IDs) of the springs turned off
         self.folder = Path(parallel.on_root(tempfile.mkdtemp, prefix="lmpnet-session-"))
         self.lmp = None
         try:
+            t = time.perf_counter()
             deck, self.written = parallel.on_root(
                 setup_deck, self.folder, network, springs, start, opts
             )
+            write = time.perf_counter() - t
             self.setup_text = deck.text
             self.cutoff = self.written["comm_cutoff"]
             self.steps: list[tuple] = []  # what write_deck replays
-            self.states: list[tuple[str, np.ndarray]] = [("start", np.array(start, float))]
-            self.current = self.states[0][1]
+            self.first = np.array(start, float)  # the data file's start
+            self.tilt = lammps_tilt(network)  # the cell's tilt in LAMMPS (periodic), else None
             self.order = None  # bond rows -> edges, found at the first read
             self.log_offset = 0
             self.healthy = True  # no LAMMPS error: the instance may serve the next session
-            self.lmp = _instance(self.folder)
+            t = time.perf_counter()
+            self.lmp = instances.instance(self.folder)
             self._commands(self.setup_text)
+            # the set-up's seconds, counted in the first minimization's timings
+            self.pending = {"write": write, "lammps": time.perf_counter() - t}
+            # A periodic cell's atoms were remapped into it: its kept start is what LAMMPS
+            # holds, unwrapped (the same as the data file's to round-off, not bit for bit).
+            kept = self.positions() if network.periodic else self.first
+            self.states: list[tuple[str, np.ndarray]] = [("start", kept)]
+            self.current = kept
         except BaseException:
             self.close()
             raise
@@ -166,7 +209,7 @@ class Session:
     def close(self) -> None:
         """Close the instance and remove the session's folder (idempotent)."""
         if self.lmp is not None:
-            _release(self.lmp, self.healthy)
+            instances.release(self.lmp, self.healthy)
             self.lmp = None
         if self.folder is not None:
             parallel.on_root(shutil.rmtree, self.folder, ignore_errors=True)
@@ -178,9 +221,12 @@ class Session:
 
     def fits(self, network, springs, start, opts: LammpsOptions) -> bool:
         """Whether a minimization of ``network`` with ``springs`` from ``start`` under ``opts``
-        is the one this session's set-up would run (same network object, coefficients, set-up
-        options and, for tables, the same table range)."""
-        if self.closed or network is not self.network or springs.law != self.springs.law:
+        is the one this session's set-up would run (same network object, or for a periodic cell
+        the same network in another tilt; the same coefficients, set-up options and, for
+        tables, the same table range)."""
+        if self.closed or springs.law != self.springs.law:
+            return False
+        if network is not self.network and not same_but_tilt(network, self.network):
             return False
         if _setup_key(opts) != _setup_key(self.opts):
             return False
@@ -194,15 +240,62 @@ class Session:
             r_max = table_range(np.linalg.norm(springs.bond_vectors(start), axis=1))
         return r_max == self.written["table_max"]
 
+    def use(self, network: Network, springs: Springs) -> None:
+        """Minimize ``network`` (one that :meth:`fits`: a periodic cell in another tilt) with
+        ``springs`` from now on; the cell is tilted in LAMMPS when the next start is placed."""
+        self.network, self.springs = network, springs
+
+    def part(self, network, springs, opts: LammpsOptions) -> tuple[np.ndarray, np.ndarray] | None:
+        """``(nodes, edges)``, the indices of ``network``'s nodes and springs in :attr:`network`,
+        when ``network`` is a part of it (:func:`lmpnet.network.derivation`, through any number
+        of steps) with ``springs`` the same springs and ``opts`` the same set-up, so that
+        :meth:`narrow` can continue with it; else None. Only for exact bond styles (no tables),
+        held networks and no angles (turning off a spring would turn off its atoms' angles)."""
+        if (self.closed or network.n_angles or network.periodic
+                or springs.law != self.springs.law or _setup_key(opts) != _setup_key(self.opts)
+                or self.written["table_max"] is not None):  # fmt: skip
+            return None
+        found = parts.within(network, self.network)
+        if found is None:
+            return None
+        nodes, edges = found
+        same = all(np.array_equal(getattr(springs, c), getattr(self.springs, c)[edges])
+                   for c in ("c2", "c4", "lt"))  # fmt: skip
+        return (nodes, edges) if same else None
+
+    def narrow(self, part: Network, springs: Springs, nodes, edges) -> Session:
+        """Continue with ``part``, the nodes ``nodes`` and springs ``edges`` of :attr:`network`
+        (:meth:`part`), and return the session.
+
+        The springs ``part`` lost are turned off in memory (``delete_bonds``: their type negated,
+        every bond list keeping its order, so the forces sum as from a data file of ``part``:
+        the same bits, tested); the nodes it lost stay as atoms without springs, where they
+        are (no force moves them). A deck step records it (:meth:`write_deck`)."""
+        lost = np.ones(self.network.n_edges, dtype=bool)
+        lost[edges] = False
+        at = self.rows[self.network.edges]  # by atom ID - 1
+        if lost.any():
+            text = parts.cut_deck(f"cut{len(self.steps)}", at[lost], at[~lost], self.root.n_nodes)
+            self._commands(text)
+            self.steps.append(("cut", text))
+            self.cut = np.concatenate([self.cut, parts.keys(at[lost], self.root.n_nodes)])
+        types = dataclasses.replace(self.written["types"],
+                                    of_edge=self.written["types"].of_edge[edges])  # fmt: skip
+        self.written = {**self.written, "types": types}
+        self.network, self.springs, self.rows = part, springs, self.rows[nodes]
+        self.order = None
+        return self
+
     # -- one minimization ----------------------------------------------------------------------
 
     def minimize(self, start: np.ndarray, ftol: float, opts: LammpsOptions) -> dict:
         """Minimize from ``start`` with ``opts``; return the engine's attempt dict (``written``,
-        ``thermo``, ``log``, ``stats``, ``atoms`` with ``positions``, ``bonds``, ``timings``)."""
-        import time
-
+        ``thermo``, ``log``, ``stats``, ``atoms`` with ``positions``, ``bonds``, ``timings``: the
+        session's set-up, data file and ``read_data``, counted in its first one's ``write`` and
+        ``lammps``)."""
         if self.closed:
             raise LammpsError("the LAMMPS session is closed")
+        pending, self.pending = self.pending, {"write": 0.0, "lammps": 0.0}
         t = time.perf_counter()
         self._prepare(np.asarray(start, dtype=float))
         label = f"step{sum(s[0] == 'minimize' for s in self.steps) + 1}"
@@ -211,6 +304,8 @@ class Session:
         write = time.perf_counter() - t
         t = time.perf_counter()
         self._commands(text)
+        if self.network.periodic:  # as the deck's output block: see _SETTLE
+            self._commands(_SETTLE)
         thermo = {name: float(value) for name, value in self.lmp.last_thermo().items()}
         lammps = time.perf_counter() - t
         t = time.perf_counter()
@@ -218,22 +313,33 @@ class Session:
         stats = read_minimize_stats(log_text)
         if not stats:
             raise self._error("the LAMMPS log has no minimization statistics")
-        positions = self.positions()
-        self.current = positions
-        self.states.append((label, positions))
+        self.current = self._gather()
+        self.states.append((label, self.current))
+        positions = self.current[self.rows]
         bonds = self.bonds(label) if opts.per_bond else None
         self._check(thermo, positions, bonds)
         return {
             "written": self.written, "thermo": thermo, "log": log_text, "stats": stats[-1],
             "atoms": {"positions": positions}, "bonds": bonds,
-            "timings": {"write": write, "lammps": lammps, "parse": time.perf_counter() - t},
+            "timings": {"write": write + pending["write"], "lammps": lammps + pending["lammps"],
+                        "parse": time.perf_counter() - t},
         }  # fmt: skip
 
     def positions(self) -> np.ndarray:
-        """``(N, d)`` the atoms' positions, by atom ID (every rank gets them all)."""
-        n, dim = self.network.n_nodes, self.network.dim
+        """``(N, d)`` the positions of :attr:`network`'s nodes (every rank gets them all); in a
+        periodic cell unwrapped as a dump's ``xu yu``
+        (:func:`~lmpnet.engines.lammps.placement.unwrapped`)."""
+        return self._gather()[self.rows]
+
+    def _gather(self) -> np.ndarray:
+        """``(N_root, d)`` every atom's position, by atom ID (unwrapped in a periodic cell)."""
+        n, dim = self.root.n_nodes, self.root.dim
         data = self.lmp.gather_atoms("x", 1, 3)
-        return np.ctypeslib.as_array(data, shape=(n * 3,)).reshape(n, 3)[:, :dim].copy()
+        x = np.ctypeslib.as_array(data, shape=(n * 3,)).reshape(n, 3)
+        if not self.network.periodic:
+            return x[:, :dim].copy()
+        image = np.ctypeslib.as_array(self.lmp.gather_atoms("image", 0, 1), shape=(n,))
+        return unwrapped(self.lmp, x, image)[:, :dim]
 
     def bonds(self, label: str = "read") -> dict:
         """The per-bond rows of ``compute bond/local`` at the atoms' positions, aligned with the
@@ -253,13 +359,17 @@ class Session:
         comm = parallel.world()
         if comm is not None:  # rank-local rows: every rank gets every row, rank by rank
             table = np.concatenate(comm.allgather(table))
+        if self.cut.size:  # turned-off bonds are still listed, with meaningless values
+            ids = table[:, :2].astype(np.int64) - 1
+            table = table[~np.isin(parts.keys(ids, self.root.n_nodes), self.cut)]
+        edges = self.rows[self.network.edges]  # by atom ID - 1
         if self.order is None:
-            self.order = _stored_order(self.network.edges)
+            self.order = _stored_order(edges)
         if np.array_equal(table[:, :2], self.order[1]):
             aligned = np.empty_like(table)
             aligned[self.order[0]] = table
-            return align_bonds(aligned, self.network.edges, dim, aligned=True)
-        out, index = align_bonds(table, self.network.edges, dim, return_index=True)
+            return align_bonds(aligned, edges, dim, aligned=True)
+        out, index = align_bonds(table, edges, dim, return_index=True)
         self.order = (index, table[:, :2].copy())
         return out
 
@@ -274,44 +384,21 @@ class Session:
         for name in (DATA_FILE, TABLE_FILE):
             if (self.folder / name).exists():
                 shutil.copyfile(self.folder / name, folder / name)
-        needed = {s[1] for s in self.steps if s[0] in ("restore", "shear") and s[1]}
-        deck = Deck()
-        deck.blocks.append(self.setup_text)
-        if "start" in needed:
-            deck.add("store_state", name="start", coordinates=axes("", self.network.dim))
-        dim = self.network.dim
-        for step in self.steps:
-            kind = step[0]
-            if kind == "minimize":
-                _, label, text, per_bond = step
-                deck.blocks.append(text)
-                output_blocks(deck, label, self.network, per_bond)
-                if label in needed:
-                    deck.add("store_state", name=label, coordinates=axes("", dim))
-            elif kind == "cutoff":
-                deck.blocks.append(f"comm_modify     cutoff {step[1]!r}\n")
-            elif kind == "restore":
-                for i, axis in enumerate("xyz"[:dim], 1):
-                    deck.add("restore", label=f"from_{step[1]}_{step[2]}", axis=axis,
-                             source=f"f_{step[1]}[{i}]")  # fmt: skip
-            elif kind == "shear":
-                _, origin, gamma, y_c, label = step
-                shear_blocks(deck, label, gamma, y_c, dim, origin)
-            elif kind == "read_dump":
-                _, name, positions = step
-                _write_positions(folder / name, positions)
-                deck.add("read_positions", file=name, coordinates=axes("", dim))
+        deck = replay.session_deck(self.setup_text, self.steps, self.network, folder)
         (folder / DECK_FILE).write_text(deck.text)
         return folder / DECK_FILE
 
     # -- internals -----------------------------------------------------------------------------
 
     def _prepare(self, start: np.ndarray) -> None:
-        """Check ``start`` (tables), move the atoms there and widen the ghost cutoff if its
-        bonds need it; nothing to check for the data file's own start (:func:`setup_deck` did,
-        and set the cutoff from it)."""
-        if not self.steps and np.array_equal(start, self.states[0][1]):
+        """Check ``start`` (tables; a periodic cell's closest images in its current tilt), move
+        the atoms there and widen the ghost cutoff if its bonds need it; nothing to check for
+        the data file's own start (:func:`setup_deck` did, and set the cutoff from it)."""
+        untilted = self.tilt == lammps_tilt(self.network)
+        if not self.steps and untilted and np.array_equal(start, self.first):
             return
+        if self.network.periodic:
+            check_closest_images(self.network, start)
         lengths = np.linalg.norm(self.springs.bond_vectors(start), axis=1)
         if self.written["table_max"] is not None:
             check_table_start(self.network, self.springs, start, lengths, True)
@@ -323,18 +410,33 @@ class Session:
             self._commands(f"comm_modify     cutoff {float(reach)!r}\n")
 
     def _place(self, start: np.ndarray) -> None:
-        """Move the atoms to ``start`` (every rank, by atom ID) and record how, for the deck."""
-        if np.array_equal(start, self.current):
+        """Move the atoms to ``start`` (every rank, by atom ID) and record how, for the deck.
+
+        A periodic cell is first tilted to its network's (``change_box``; the wrapped atoms'
+        unwrapped positions change with it, so they are always placed again then), its atoms
+        set to the unwrapped ``start`` with image flags 0 and remapped once
+        (:func:`~lmpnet.engines.lammps.relax_deck.rewrap_blocks`): the image flags and the
+        unwrapped positions of a data file of ``start``, the wrapped ones to round-off."""
+        moved = self.current.copy()
+        moved[self.rows] = start  # the atoms of nodes a narrowing left stay where they are
+        tilt = lammps_tilt(self.network)
+        if tilt != self.tilt:
+            self._commands(tilt_blocks(Deck(), tilt).text)
+            self.tilt = tilt
+            self.steps.append(("tilt", tilt))
+        elif np.array_equal(moved, self.current):
             return
-        n = len(start)
+        n = len(moved)
         full = np.zeros((n, 3))
-        full[:, : start.shape[1]] = start
+        full[:, : moved.shape[1]] = moved
         self.lmp.scatter_atoms("x", 1, 3, (ctypes.c_double * (3 * n)).from_buffer(full))
-        self.current = np.array(start)
-        self.steps.append(self._how(start))
+        if self.network.periodic:  # the deck's own commands: image flags 0, one remap
+            self._commands(rewrap_blocks(Deck()).text)
+        self.current = moved
+        self.steps.append(self._how(moved))
 
     def _how(self, start: np.ndarray) -> tuple:
-        """The deck step that puts the atoms at ``start`` exactly (module docstring)."""
+        """The deck step that puts every atom at ``start`` exactly (module docstring)."""
         count = len(self.steps)
         for name, state in reversed(self.states):
             if np.array_equal(start, state):
@@ -343,13 +445,9 @@ class Session:
         for name, state in reversed(self.states):
             if not np.array_equal(start[:, 1:], state[:, 1:]):
                 continue
-            i = int(np.argmax(np.abs(state[:, 1] - y_c)))
-            if state[i, 1] == y_c:
-                continue
-            g = (start[i, 0] - state[i, 0]) / (state[i, 1] - y_c)
-            for gamma in (g, np.nextafter(g, np.inf), np.nextafter(g, -np.inf)):
-                if np.array_equal(sheared_positions(self.network, state, gamma), start):
-                    return ("shear", name, float(gamma), y_c, f"shear{count}")
+            gamma = shear_strain(state, start, y_c)
+            if gamma is not None:
+                return ("shear", name, gamma, y_c, f"shear{count}")
         return ("read_dump", f"start-{count}.atoms", np.array(start))
 
     def _commands(self, text: str) -> None:
@@ -390,86 +488,18 @@ class Session:
                               "read past its table; raise table_max")  # fmt: skip
 
 
-_IDLE: list[tuple[int, object]] = []
-"""At most one ``(process id, cleared lammps instance)``, kept by :func:`_release` for the next
-session (one rank only): ``clear`` and two commands cost 0.6 ms, a new instance and its
-``close`` 2.4 ms (measured). ``clear`` resets everything a deck sets; the variables ``dir`` and
-``quote`` and the log file, which outlive it, are set again by :func:`_instance`."""
-
-_FORKED: list[tuple[int, object]] = []
-"""A forked process's copy of its parent's kept instance: never used, never closed."""
-
-
-def _instance(folder: Path):
-    """A ``lammps`` instance logging to ``folder``'s log, with ``dir`` = ``folder``: the idle
-    one when there is one, else a new one (``-var dir``, as ``lmp -var dir`` runs the deck)."""
-    log = folder / LOG_FILE
-    if _IDLE and _IDLE[0][0] != os.getpid():  # a forked child: the parent's copy, kept
-        _FORKED.append(_IDLE.pop())  # alive and untouched (deleting it would close it)
-    if _IDLE:
-        lmp = _IDLE.pop()[1]
-        try:
-            lmp.commands_string(f"log {_word(log)}\nvariable dir delete\n"
-                                f"variable dir index {_word(folder)}\n")  # fmt: skip
-            return lmp
-        except Exception:
-            with contextlib.suppress(Exception):
-                lmp.close()
-    return library.lammps_class()(
-        comm=parallel.world(),
-        cmdargs=["-screen", "none", "-log", str(log), "-nocite", "-var", "dir", str(folder)],
-    )
-
-
-def _release(lmp, healthy: bool) -> None:
-    """Keep ``lmp`` cleared for the next session (healthy, one rank, none kept yet), else
-    close it."""
-    if healthy and parallel.world() is None and not _IDLE:
-        try:
-            lmp.commands_string("clear\nlog none\n")
-            _IDLE.append((os.getpid(), lmp))
-            return
-        except Exception:
-            pass
-    with contextlib.suppress(Exception):
-        lmp.close()
-
-
-@atexit.register
-def _close_idle() -> None:
-    while _IDLE:
-        kept = _IDLE.pop()
-        if kept[0] != os.getpid():
-            _FORKED.append(kept)
-            continue
-        with contextlib.suppress(Exception):
-            kept[1].close()
-
-
-def _word(path: Path) -> str:
-    """``path`` as one word of a LAMMPS command (double-quoted; :func:`setup_deck` refuses
-    folders with a double quote or a line break)."""
-    return f'"{path}"'
-
-
 def _keep_log(log: Path) -> str:
     kept = Path(tempfile.mkdtemp(prefix="lmpnet-failed-")) / LOG_FILE
     shutil.copyfile(log, kept)
     return str(kept)
 
 
-def _write_positions(path: Path, positions: np.ndarray) -> None:
-    """A one-frame dump of ``id x y z`` at full precision, for ``read_dump``."""
-    n = len(positions)
-    full = np.zeros((n, 3))
-    full[:, : positions.shape[1]] = positions
-    rows = np.column_stack([np.arange(1, n + 1), full])
-    lo, hi = full.min(axis=0) - 1.0, full.max(axis=0) + 1.0  # read with "box no": unused
-    bounds = "".join(f"{float(lo[i])!r} {float(hi[i])!r}\n" for i in range(3))
-    head = (f"ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n{n}\nITEM: BOX BOUNDS ss ss ss\n"
-            f"{bounds}ITEM: ATOMS id x y z\n")  # fmt: skip
-    body = ("%d %.17g %.17g %.17g\n" * n) % tuple(rows.ravel().tolist())
-    path.write_text(head + body)
+_SETTLE = "run             0 post no\n"
+"""Run after every minimization of a periodic cell, as the deck's output block does before its
+dumps: in a tilted cell ``run 0`` moves the atoms (its set-up passes them through the cell's
+fractional coordinates and back: round-off, and an atom on the cell's side may be rewrapped),
+so the session's state is the deck's and the files path's (measured; an orthogonal box keeps
+its atoms' bits, so a network held at its boundary skips it)."""
 
 
 def _stored_order(edges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
