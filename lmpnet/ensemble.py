@@ -2,15 +2,18 @@
 
 :func:`relax_ensemble` builds ``make_network(kind, seed=s, **params)`` for every seed ``s`` and
 relaxes it with :func:`lmpnet.relax`; :func:`map_tasks` is the general form (one call per
-argument tuple), used also by :mod:`lmpnet.sweep`. Calls run in the
-pool of :func:`lmpnet.scheduler.pool` (``spawn`` workers: a LAMMPS/MPI library already loaded
-in the parent is never forked; kept for the next ensemble of the same size; they do not import
-the calling script, so no ``__main__`` guard is needed, and ignore Ctrl-C, which stops them
-from the parent) and come back in the order of the tasks, whatever order they finish in.
+argument tuple), used also by :mod:`lmpnet.sweep`. Calls run in the pool of
+:func:`lmpnet.scheduler.pool` (workers forked from a fork server that has imported lmpnet once:
+a LAMMPS/MPI library already loaded in the parent is never forked; kept for the next ensemble
+of the same size; they do not import the calling script, so no ``__main__`` guard is needed,
+and ignore Ctrl-C, which stops them from the parent) and come back in the order of the tasks,
+whatever order they finish in.
 Each realization depends on its seed only, so the same seeds give the same results bit for
 bit, in one process or many.
 
-Results are returned in memory; for a results store, resume and Dask clusters see :mod:`lmpnet.run`.
+:func:`relax_ensemble` relaxes through the opt-in :mod:`lmpnet.cache` (off unless
+``LMPNET_RELAX_CACHE`` is set). Results are returned in memory; for a results store, resume and
+Dask clusters see :mod:`lmpnet.run`.
 """
 
 from __future__ import annotations
@@ -22,11 +25,11 @@ from typing import Any
 
 from tqdm.auto import tqdm
 
-from lmpnet import scheduler
+from lmpnet import cache, scheduler
 from lmpnet.checks import check_seeds
 from lmpnet.errors import ConvergenceError
 from lmpnet.generate import make_network
-from lmpnet.relaxation import Relaxed, relax
+from lmpnet.relaxation import Relaxed
 
 __all__ = ["map_tasks", "relax_ensemble"]
 
@@ -86,10 +89,11 @@ def map_tasks(
 def _relax_one(
     kind: str, seed: int, params: Mapping[str, Any], law: str, engine: str, options: Mapping
 ) -> Relaxed:
-    """Build and relax one realization; a :class:`ConvergenceError` names its seed."""
+    """Build and relax one realization (through the opt-in :mod:`lmpnet.cache`); a
+    :class:`ConvergenceError` names its seed."""
     network = make_network(kind, seed=seed, **params)
     try:
-        return relax(network, law, engine, **options)
+        return cache.relaxed(network, law, engine, **options)
     except ConvergenceError as error:
         raise ConvergenceError(f"seed {seed}: {error}", error.result) from None
 

@@ -113,3 +113,54 @@ def test_map_tasks_refuses_a_bad_process_count(processes):
 def test_docstring_example():
     result = doctest.testmod(lmpnet.ensemble, raise_on_error=False)
     assert result.attempted > 0 and result.failed == 0
+
+
+def _worker_state(_):
+    import os
+    import signal
+    import sys
+
+    return {
+        "blocked": signal.SIGINT in signal.pthread_sigmask(signal.SIG_BLOCK, set()),
+        "main_file": getattr(sys.modules["__main__"], "__file__", None),
+        "preloaded": all(m in sys.modules for m in lmpnet.scheduler.PRELOAD),
+        "parent": os.getppid(),
+    }
+
+
+@pytest.mark.skipif(not lmpnet.scheduler.FORKSERVER, reason="no fork server on this platform")
+def test_workers_come_from_the_fork_server_preloaded_with_ctrl_c_blocked():
+    import os
+
+    states = map_tasks(_worker_state, [(i,) for i in range(2)], processes=2, progress=False)
+    for state in states:
+        assert state["blocked"] and state["main_file"] is None and state["preloaded"]
+        assert state["parent"] != os.getpid()  # forked by the server, not by this process
+
+
+def test_the_workers_cpu_time_counts_in_the_parents_children_at_exit(tmp_path):
+    """A benchmark times a script's workers by RUSAGE_CHILDREN: the fork server, which waits
+    for its workers, is waited for at exit."""
+    import resource
+    import subprocess
+    import sys
+
+    script = tmp_path / "busy.py"
+    script.write_text(
+        "import time\n"
+        "from lmpnet.ensemble import map_tasks\n"
+        "def busy(seconds):\n"
+        "    t = time.process_time()\n"
+        "    while time.process_time() - t < seconds:\n"
+        "        pass\n"
+        "    return time.process_time() - t\n"
+        "if __name__ == '__main__':\n"
+        "    import busy as module\n"
+        "    print(sum(map_tasks(module.busy, [(0.5,), (0.5,)], 2, progress=False)))\n"
+    )
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    done = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True,
+                          text=True, check=True)  # fmt: skip
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    assert cpu >= float(done.stdout.split()[-1]) >= 1.0
