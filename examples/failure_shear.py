@@ -34,7 +34,9 @@ def scene(args, kind: str):
                **_common.params(args, kind)}  # fmt: skip
     lines = ["[network]", *(f"{k} = {v!r}" for k, v in network.items()), "[failure]"]
     lines += [f"{k} = {v!r}" for k, v in FAILURE.items()]
-    lines += ["[measure]", 'quantities = ["failure"]']
+    # Harmonic springs: every relaxation starts at the exact minimum (one sparse LU) and LAMMPS
+    # confirms it, instead of hundreds of cg iterations from the last state.
+    lines += ["[engine]", 'start = "harmonic"', "[measure]", 'quantities = ["failure"]']
     return load_scene("\n".join(lines).replace("'", '"'))
 
 
