@@ -270,7 +270,7 @@ def load_to_failure(
     if relaxed.gamma != 0:
         raise ParameterError(f"relaxed.gamma = {relaxed.gamma!r}; expected an unsheared state")
     options.setdefault("ftol", relaxed.ftol)
-    with sessions(relaxed.engine):  # one LAMMPS instance per network the breaks leave
+    with sessions(relaxed.engine):  # one LAMMPS instance: each part narrows it (Session.narrow)
         return _load(relaxed, threshold, step, max_strain, mode, until, progress, options)
 
 
