@@ -339,7 +339,8 @@ class Network:
         index = np.full(self.n_nodes, -1)
         index[keep] = np.arange(int(keep.sum()))
         among = (index[self.edges] >= 0).all(axis=1)
-        selected = self._edge_subset(among if edges is None else among & edges)
+        chosen = among if edges is None else among & edges
+        selected = self._edge_subset(chosen)
         selected["edges"] = index[selected["edges"]]
         if "angles" in selected:
             selected["angles"] = index[selected["angles"]]
@@ -347,7 +348,6 @@ class Network:
             selected["held_positions"] = self.held_positions[keep[self.boundary]]
         part = dataclasses.replace(self, positions=self.positions[keep],
                                    boundary=self.boundary[keep], **selected)  # fmt: skip
-        chosen = among if edges is None else among & np.asarray(edges)
         _PARTS[part] = (weakref.ref(self), np.flatnonzero(keep), np.flatnonzero(chosen))
         return part
 
