@@ -356,7 +356,12 @@ def _interrupted_run(tmp_path, wait_for_a_realization: bool):
         time.sleep(0.01)
     time.sleep(0.2)
     os.killpg(run.pid, signal.SIGINT)  # as Ctrl-C does: the whole process group
-    _out, err = run.communicate(timeout=120)
+    try:
+        _out, err = run.communicate(timeout=120)
+    except subprocess.TimeoutExpired:  # a hung run must not outlive the test (it once held
+        os.killpg(run.pid, signal.SIGKILL)  # MPI tests up for their whole timeout)
+        _out, err = run.communicate()
+        pytest.fail(f"lmpnet run did not exit within 120 s of Ctrl-C (killed):\n{err[-2000:]}")
     return run.returncode, err, path
 
 
