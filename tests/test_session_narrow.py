@@ -18,10 +18,11 @@ import pytest
 import lmpnet
 from lmpnet.engines.lammps import library
 from lmpnet.engines.lammps.output import align_bonds, read_atoms
-from lmpnet.engines.lammps.parts import batches, keys
+from lmpnet.engines.lammps.parts import batches
 from lmpnet.engines.lammps.session import Session, scope
 from lmpnet.failure import load_to_failure
 from lmpnet.network import derivation
+from lmpnet.network_checks import has_edges
 
 FAILURE_FIELDS = ("strains", "stresses", "peak_stresses", "energies", "n_springs", "broken",
                   "broken_round", "broken_stretch", "detached", "detached_nodes")  # fmt: skip
@@ -138,7 +139,7 @@ def test_lmp_replays_a_narrowed_session_bit_for_bit(tmp_path):
     atoms = read_atoms(tmp_path / "step2.atoms", network.n_nodes)["positions"]
     np.testing.assert_array_equal(atoms[nodes], state.positions)
     table = _dump_rows(tmp_path / "step2.bonds")
-    table = table[~np.isin(keys(table[:, :2].astype(np.int64) - 1, network.n_nodes), cut)]
+    table = table[~has_edges(cut, table[:, :2].astype(np.int64) - 1, network.n_nodes)]
     bonds = align_bonds(table, nodes[part.edges])
     np.testing.assert_array_equal(bonds["tensions"], state.bond_forces)
     np.testing.assert_array_equal(bonds["lengths"], state.bond_lengths)

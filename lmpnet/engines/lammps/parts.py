@@ -5,8 +5,7 @@ A loading to failure leaves, after each break, a part of the network it loads
 the whole continues with the part (:meth:`~lmpnet.engines.lammps.session.Session.narrow`):
 :func:`within` finds the part's nodes and springs in the session's network, :func:`cut_deck`
 turns the lost springs off (``delete_bonds GROUP multi`` turns off every bond with both atoms in
-the group: :func:`batches` groups the lost springs so that no kept one is in a group), and
-:func:`keys` names a spring by its atoms, to drop turned-off bonds from the per-bond rows.
+the group: :func:`batches` groups the lost springs so that no kept one is in a group).
 """
 
 from __future__ import annotations
@@ -16,7 +15,7 @@ import numpy as np
 from lmpnet.engines.lammps.deck import Deck
 from lmpnet.network import Network, derivation
 
-__all__ = ["batches", "cut_deck", "keys", "within"]
+__all__ = ["batches", "cut_deck", "within"]
 
 
 def within(part: Network, whole: Network) -> tuple[np.ndarray, np.ndarray] | None:
@@ -41,11 +40,6 @@ def cut_deck(label: str, lost: np.ndarray, kept: np.ndarray, n: int) -> str:
     for batch in batches(lost, kept, n):
         deck.add("cut_batch", ids=tuple(int(i) + 1 for i in batch))
     return deck.text
-
-
-def keys(pairs: np.ndarray, n: int) -> np.ndarray:
-    """``(L,)`` one int64 key per unordered pair of atom indices (``(L, 2)``)."""
-    return np.minimum(pairs[:, 0], pairs[:, 1]) * n + np.maximum(pairs[:, 0], pairs[:, 1])
 
 
 def batches(lost: np.ndarray, kept: np.ndarray, n: int) -> list[np.ndarray]:

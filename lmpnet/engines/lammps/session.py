@@ -91,6 +91,7 @@ from lmpnet.engines.lammps.tables import table_range
 from lmpnet.errors import LammpsError
 from lmpnet.geometry import centre_y
 from lmpnet.network import Network
+from lmpnet.network_checks import edge_keys, has_edges
 from lmpnet.springs import Springs
 
 __all__ = ["Session", "scope", "session_for", "usable"]
@@ -167,7 +168,7 @@ class Session:
         self.network, self.springs, self.opts = network, springs, opts
         self.root = network  # the network read; self.network is it or a part of it (narrow)
         self.rows = np.arange(network.n_nodes)  # self.network's nodes as the root's (atom ID - 1)
-        self.cut = np.zeros(0, dtype=np.int64)  # edge keys (root IDs) of the springs turned off
+        self.cut = np.zeros(0, dtype=np.int64)  # edge_keys (root IDs) of the springs off
         self.folder = Path(parallel.on_root(tempfile.mkdtemp, prefix="lmpnet-session-"))
         self.lmp = None
         try:
@@ -278,7 +279,7 @@ class Session:
             text = parts.cut_deck(f"cut{len(self.steps)}", at[lost], at[~lost], self.root.n_nodes)
             self._commands(text)
             self.steps.append(("cut", text))
-            self.cut = np.concatenate([self.cut, parts.keys(at[lost], self.root.n_nodes)])
+            self.cut = np.union1d(self.cut, edge_keys(at[lost], self.root.n_nodes))
         types = dataclasses.replace(self.written["types"],
                                     of_edge=self.written["types"].of_edge[edges])  # fmt: skip
         self.written = {**self.written, "types": types}
@@ -361,7 +362,7 @@ class Session:
             table = np.concatenate(comm.allgather(table))
         if self.cut.size:  # turned-off bonds are still listed, with meaningless values
             ids = table[:, :2].astype(np.int64) - 1
-            table = table[~np.isin(parts.keys(ids, self.root.n_nodes), self.cut)]
+            table = table[~has_edges(self.cut, ids, self.root.n_nodes)]
         edges = self.rows[self.network.edges]  # by atom ID - 1
         if self.order is None:
             self.order = _stored_order(edges)
